@@ -1,0 +1,1 @@
+//! quasiflex-bodies: the shipped bodies.

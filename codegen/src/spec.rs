@@ -1,0 +1,193 @@
+//! The declared body, as the DSL parser hands it on: names, numbers and expressions with the
+//! source spans kept, so that every later stage (validation, quadrature) can point at the line
+//! and column a problem comes from. Nothing here is evaluated or checked beyond syntax.
+
+use std::path::PathBuf;
+
+/// A place in a `.body` file: byte range (for excerpts) and 1-based line and column (for the
+/// `file:line:col` prefix).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SrcSpan {
+    pub start: usize,
+    pub end: usize,
+    pub line: usize,
+    pub column: usize,
+}
+
+/// A scalar expression of the DSL: numbers, parameter names, the line coordinate, `+ - * /`,
+/// unary minus, calls of known functions, and derivatives of a declared field (in
+/// `strain_energy` only).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ScalarExpr {
+    Num(f64, SrcSpan),
+    /// A parameter or the line coordinate.
+    Name(String, SrcSpan),
+    Neg(Box<ScalarExpr>, SrcSpan),
+    Bin(BinOp, Box<ScalarExpr>, Box<ScalarExpr>, SrcSpan),
+    /// `sin`, `cos`, `sqrt`, `exp`, `powi(e, k)` (k an integer literal).
+    Call(Func, Vec<ScalarExpr>, SrcSpan),
+    /// `w` (order 0), `dx(w)` (1), `dx2(w)` (2): a field's value or x-derivative at the station.
+    FieldDeriv {
+        field: String,
+        order: u8,
+        span: SrcSpan,
+    },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BinOp {
+    Add,
+    Sub,
+    Mul,
+    Div,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Func {
+    Sin,
+    Cos,
+    Sqrt,
+    Exp,
+    /// `powi(base, k)`: the second argument is an integer literal.
+    Powi,
+}
+
+impl ScalarExpr {
+    pub fn span(&self) -> SrcSpan {
+        match self {
+            ScalarExpr::Num(_, s)
+            | ScalarExpr::Name(_, s)
+            | ScalarExpr::Neg(_, s)
+            | ScalarExpr::Bin(_, _, _, s)
+            | ScalarExpr::Call(_, _, s) => *s,
+            ScalarExpr::FieldDeriv { span, .. } => *span,
+        }
+    }
+}
+
+/// Rigid motion the body is declared with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    /// Rigid coordinates Rx, Ry, theta (rotation about z); transverse fields along body y.
+    Planar,
+    /// Rigid coordinates R (3) and an orientation; not generated yet.
+    Spatial,
+}
+
+/// Where the body-frame origin o sits.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Origin {
+    /// At the mass centre of the undeformed body (the line coordinate is shifted so).
+    MassCenter,
+    /// At the station `x = value` of the line coordinate (`origin: at(x = 0.0);`).
+    At(ScalarExpr),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Axis {
+    X,
+    Y,
+    Z,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Param {
+    pub name: String,
+    /// May refer to earlier parameters.
+    pub value: ScalarExpr,
+    pub span: SrcSpan,
+}
+
+/// `line x in a .. b;`: a line body along body x, with its material coordinate named `var`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineDomain {
+    pub var: String,
+    pub start: ScalarExpr,
+    pub end: ScalarExpr,
+    pub span: SrcSpan,
+}
+
+/// Families of admissible functions for a transverse field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Family {
+    /// Elastic eigenfunctions of the uniform free-free beam on the line, mass-normalised.
+    FreeFreeBeam { modes: usize },
+    /// Eigenfunctions of the uniform beam clamped at the line's start, mass-normalised.
+    ClampedFreeBeam { modes: usize },
+    /// xi^2, ..., xi^(modes+1) with xi = (x - start)/(end - start); not normalised.
+    Polynomial { modes: usize },
+}
+
+impl Family {
+    pub fn modes(&self) -> usize {
+        match *self {
+            Family::FreeFreeBeam { modes }
+            | Family::ClampedFreeBeam { modes }
+            | Family::Polynomial { modes } => modes,
+        }
+    }
+}
+
+/// `field w: transverse(y) = free_free_beam(modes = 4);`
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldSpec {
+    pub name: String,
+    pub direction: Axis,
+    pub family: Family,
+    pub span: SrcSpan,
+}
+
+/// `hub { mass = .., inertia = .. }`: a rigid hub attached at the origin's station.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Hub {
+    pub mass: ScalarExpr,
+    /// Rotary inertia about the hub's own axis (z for planar motion).
+    pub inertia: ScalarExpr,
+    pub span: SrcSpan,
+}
+
+/// Direction of a point force.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ForceDir {
+    /// Follower force along body x / y (turns with the body frame).
+    BodyX,
+    BodyY,
+    /// Force of fixed inertial direction X / Y.
+    InertialX,
+    InertialY,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum LoadKind {
+    /// A couple about the given axis acting on the body as a whole.
+    Torque(Axis),
+    /// A point force at the material station `at` (line coordinate).
+    Force { dir: ForceDir, at: ScalarExpr },
+}
+
+/// `load name: torque(z);` or `load name: force(body_y) at x = L;`. Its magnitude is an input
+/// of the generated functions (`u[k]`, in declaration order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadSpec {
+    pub name: String,
+    pub kind: LoadKind,
+    pub span: SrcSpan,
+}
+
+/// A body as declared in a `.body` file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BodySpec {
+    pub name: String,
+    pub name_span: SrcSpan,
+    /// The path the file was read from, as given to the parser (used in generated headers).
+    pub path: PathBuf,
+    pub motion: Motion,
+    pub origin: Origin,
+    pub params: Vec<Param>,
+    pub line: LineDomain,
+    pub mass_per_length: ScalarExpr,
+    pub fields: Vec<FieldSpec>,
+    pub strain_energy: ScalarExpr,
+    pub hub: Option<Hub>,
+    pub loads: Vec<LoadSpec>,
+}

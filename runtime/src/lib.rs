@@ -1,0 +1,1 @@
+//! quasiflex-runtime: what generated models run on.
