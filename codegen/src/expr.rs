@@ -114,12 +114,31 @@ pub struct Arena {
 
 impl std::fmt::Debug for Arena {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Arena({} nodes, {} symbols)", self.nodes.len(), self.sym_names.len())
+        write!(
+            f,
+            "Arena({} nodes, {} symbols)",
+            self.nodes.len(),
+            self.sym_names.len()
+        )
+    }
+}
+
+/// `x^k` for `k ≥ 1` as the emitted code computes it: products for squares and cubes.
+fn pow_pos(x: f64, k: i32) -> f64 {
+    match k {
+        1 => x,
+        2 => x * x,
+        3 => x * x * x,
+        _ => x.powi(k),
     }
 }
 
 fn norm_bits(x: f64) -> u64 {
-    if x == 0.0 { 0.0f64.to_bits() } else { x.to_bits() }
+    if x == 0.0 {
+        0.0f64.to_bits()
+    } else {
+        x.to_bits()
+    }
 }
 
 impl Arena {
@@ -436,7 +455,9 @@ impl Arena {
     /// Whether symbol `s` occurs in `e`.
     pub fn contains(&self, e: Id, s: Sym) -> bool {
         let w = s.index() / 64;
-        self.free[e.index()].get(w).is_some_and(|bits| bits & (1 << (s.index() % 64)) != 0)
+        self.free[e.index()]
+            .get(w)
+            .is_some_and(|bits| bits & (1 << (s.index() % 64)) != 0)
     }
 
     /// The free symbols of `e`, ascending.
@@ -462,7 +483,11 @@ impl Arena {
             }
             stack.extend_from_slice(self.node(id).children());
         }
-        seen.iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| Id(i as u32)).collect()
+        seen.iter()
+            .enumerate()
+            .filter(|(_, s)| **s)
+            .map(|(i, _)| Id(i as u32))
+            .collect()
     }
 
     /// Number of distinct nodes reachable from `roots` (the size of the shared DAG).
@@ -475,7 +500,9 @@ impl Arena {
         for (i, n) in self.nodes.iter().enumerate() {
             let id = Id(i as u32);
             if self.memo.get(n) != Some(&id) {
-                return Err(format!("node {i} is not in the memo table under its own id"));
+                return Err(format!(
+                    "node {i} is not in the memo table under its own id"
+                ));
             }
             for c in n.children() {
                 if c.index() >= i {
@@ -500,7 +527,11 @@ impl Arena {
                             return Err(format!("node {i}: nested product"));
                         }
                     }
-                    let rest = if matches!(self.node(xs[0]), Node::Const(_)) { &xs[1..] } else { &xs[..] };
+                    let rest = if matches!(self.node(xs[0]), Node::Const(_)) {
+                        &xs[1..]
+                    } else {
+                        &xs[..]
+                    };
                     if rest.windows(2).any(|w| w[0] >= w[1]) {
                         return Err(format!("node {i}: operands not sorted or not unique"));
                     }
@@ -550,7 +581,12 @@ impl Arena {
                     }
                     let di = self.diff(xs[i], s);
                     let mut fs: Vec<Id> = Vec::with_capacity(xs.len());
-                    fs.extend(xs.iter().enumerate().filter(|(j, _)| *j != i).map(|(_, &x)| x));
+                    fs.extend(
+                        xs.iter()
+                            .enumerate()
+                            .filter(|(j, _)| *j != i)
+                            .map(|(_, &x)| x),
+                    );
                     fs.push(di);
                     terms.push(self.mul(&fs));
                 }
@@ -595,10 +631,17 @@ impl Arena {
     /// `subs` over several roots sharing one memo table.
     pub fn subs_all(&mut self, es: &[Id], map: &BTreeMap<Sym, Id>) -> Vec<Id> {
         let mut memo = HashMap::with_hasher(FixedState::default());
-        es.iter().map(|&e| self.subs_memo(e, map, &mut memo)).collect()
+        es.iter()
+            .map(|&e| self.subs_memo(e, map, &mut memo))
+            .collect()
     }
 
-    fn subs_memo(&mut self, e: Id, map: &BTreeMap<Sym, Id>, memo: &mut HashMap<Id, Id, FixedState>) -> Id {
+    fn subs_memo(
+        &mut self,
+        e: Id,
+        map: &BTreeMap<Sym, Id>,
+        memo: &mut HashMap<Id, Id, FixedState>,
+    ) -> Id {
         if !map.keys().any(|&s| self.contains(e, s)) {
             return e;
         }
@@ -783,7 +826,11 @@ impl Arena {
     /// The coefficient of `s^k` in `e`, polynomial in `s` (see [`Arena::monomials`]).
     pub fn coeff(&mut self, e: Id, s: Sym, k: i32) -> Result<Id, String> {
         let ms = self.monomials(e, &[s])?;
-        Ok(ms.into_iter().find(|(ex, _)| ex[0] == k).map(|(_, c)| c).unwrap_or_else(|| self.zero()))
+        Ok(ms
+            .into_iter()
+            .find(|(ex, _)| ex[0] == k)
+            .map(|(_, c)| c)
+            .unwrap_or_else(|| self.zero()))
     }
 
     /// Canonical form modulo `sin²u + cos²u = 1`: in the expanded expression every `sin(u)^k`
@@ -801,19 +848,18 @@ impl Arena {
                 };
                 let mut new_f = Vec::with_capacity(factors.len());
                 for f in factors {
-                    if let Node::Pow(b, k) = *self.node(f) {
-                        if let Node::Call(Fun::Sin, u) = *self.node(b) {
-                            if k >= 2 {
-                                changed = true;
-                                let c = self.call(Fun::Cos, u);
-                                let c2 = self.pow(c, 2);
-                                let one = self.one();
-                                let one_minus = self.sub(one, c2);
-                                new_f.push(self.pow(one_minus, k / 2));
-                                new_f.push(self.pow(b, k % 2));
-                                continue;
-                            }
-                        }
+                    if let Node::Pow(b, k) = *self.node(f)
+                        && let Node::Call(Fun::Sin, u) = *self.node(b)
+                        && k >= 2
+                    {
+                        changed = true;
+                        let c = self.call(Fun::Cos, u);
+                        let c2 = self.pow(c, 2);
+                        let one = self.one();
+                        let one_minus = self.sub(one, c2);
+                        new_f.push(self.pow(one_minus, k / 2));
+                        new_f.push(self.pow(b, k % 2));
+                        continue;
                     }
                     new_f.push(f);
                 }
@@ -833,7 +879,8 @@ impl Arena {
     /// error reported as NaN-free `Err`). Shared nodes are evaluated once.
     pub fn eval_many(&self, roots: &[Id], env: &[f64]) -> Result<Vec<f64>, String> {
         let order = self.reachable(roots);
-        let mut val: HashMap<Id, f64, FixedState> = HashMap::with_capacity_and_hasher(order.len(), FixedState::default());
+        let mut val: HashMap<Id, f64, FixedState> =
+            HashMap::with_capacity_and_hasher(order.len(), FixedState::default());
         for id in order {
             let v = match self.node(id) {
                 Node::Const(b) => f64::from_bits(*b),
@@ -841,8 +888,31 @@ impl Arena {
                     .get(s.index())
                     .ok_or_else(|| format!("no value for symbol `{}`", self.sym_name(*s)))?,
                 Node::Add(xs) => xs.iter().map(|x| val[x]).sum(),
-                Node::Mul(xs) => xs.iter().map(|x| val[x]).product(),
-                Node::Pow(b, k) => val[b].powi(*k),
+                Node::Mul(xs) => {
+                    // Same operations, in the same order, as the emitted code: numerator
+                    // factors left to right, then one division by the product of the
+                    // negative powers.
+                    let mut num: Option<f64> = None;
+                    let mut den: Option<f64> = None;
+                    for x in xs.iter() {
+                        match self.node(*x) {
+                            Node::Pow(b, k) if *k < 0 => {
+                                let d = pow_pos(val[b], -k);
+                                den = Some(den.map_or(d, |v| v * d));
+                            }
+                            _ => num = Some(num.map_or(val[x], |v| v * val[x])),
+                        }
+                    }
+                    let n = num.unwrap_or(1.0);
+                    den.map_or(n, |d| n / d)
+                }
+                Node::Pow(b, k) => {
+                    if *k < 0 {
+                        1.0 / pow_pos(val[b], -k)
+                    } else {
+                        pow_pos(val[b], *k)
+                    }
+                }
                 Node::Call(f, a) => f.apply(val[a]),
             };
             val.insert(id, v);
@@ -939,7 +1009,9 @@ impl Arena {
                 Some(c) if c < 0.0 => (true, Some((-c, xs[1..].to_vec()))),
                 _ => (false, None),
             },
-            Node::Const(b) if f64::from_bits(*b) < 0.0 => (true, Some((-f64::from_bits(*b), vec![]))),
+            Node::Const(b) if f64::from_bits(*b) < 0.0 => {
+                (true, Some((-f64::from_bits(*b), vec![])))
+            }
             _ => (false, None),
         }
     }

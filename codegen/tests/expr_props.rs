@@ -28,7 +28,15 @@ fn tree() -> impl Strategy<Value = Tree> {
             prop::collection::vec(inner.clone(), 2..4).prop_map(Tree::Add),
             prop::collection::vec(inner.clone(), 2..4).prop_map(Tree::Mul),
             (inner.clone(), 2i32..4).prop_map(|(t, k)| Tree::Pow(Box::new(t), k)),
-            (inner.clone(), prop_oneof![Just(Fun::Sin), Just(Fun::Cos), Just(Fun::Sinh), Just(Fun::Cosh)])
+            (
+                inner.clone(),
+                prop_oneof![
+                    Just(Fun::Sin),
+                    Just(Fun::Cos),
+                    Just(Fun::Sinh),
+                    Just(Fun::Cosh)
+                ]
+            )
                 .prop_map(|(t, f)| Tree::Call(f, Box::new(t))),
         ]
     })

@@ -1,0 +1,740 @@
+//! Rust emission: named sets of expressions become functions that fill `&mut` fixed-size
+//! `nalgebra` matrices and vectors.
+//!
+//! Every non-leaf node used more than once in a function becomes one `let` (the arena's
+//! hash-consing has already found the sharing), structural zeros are never written except
+//! by one `fill(0.0)`, all-constant matrices become `const` items, and literals print with
+//! exact round trip. The file is assembled with `quote`, formatted with `prettyplease`, and
+//! is deterministic byte for byte: every order comes from node ids or declaration order.
+
+use crate::expr::{Arena, Id, Node, Sym};
+use proc_macro2::{Ident, Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::{BTreeMap, HashMap};
+use std::fmt;
+use std::str::FromStr;
+
+/// Why emission failed (all are generator bugs or degenerate input, never user syntax).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EmitError {
+    #[error("non-finite constant {value} in `{function}`")]
+    NonFinite { function: String, value: f64 },
+    #[error("symbol `{symbol}` used in `{function}` is neither an argument nor a constant")]
+    UnboundSymbol { function: String, symbol: String },
+    #[error("output `{output}` of `{function}` has {got} entries, its shape wants {want}")]
+    ShapeMismatch {
+        function: String,
+        output: String,
+        got: usize,
+        want: usize,
+    },
+    #[error("the generated code does not parse: {0}")]
+    Syntax(String),
+}
+
+/// The shape of an output or argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    /// A returned `f64`.
+    Scalar,
+    /// `SVector<f64, n>`.
+    Vector(usize),
+    /// `SMatrix<f64, rows, cols>`, entries given row-major.
+    Matrix(usize, usize),
+    /// `&[f64]` (arguments only; e.g. load magnitudes).
+    Slice(usize),
+}
+
+impl Shape {
+    pub fn len(&self) -> usize {
+        match *self {
+            Shape::Scalar => 1,
+            Shape::Vector(n) | Shape::Slice(n) => n,
+            Shape::Matrix(r, c) => r * c,
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// A function argument whose components bind symbols (`None`: component unused here).
+#[derive(Clone, Debug)]
+pub struct Arg {
+    pub name: String,
+    pub shape: Shape,
+    pub syms: Vec<Option<Sym>>,
+}
+
+/// A named output: entries row-major.
+#[derive(Clone, Debug)]
+pub struct Output {
+    pub name: String,
+    pub shape: Shape,
+    pub entries: Vec<Id>,
+}
+
+/// One function to emit.
+#[derive(Clone, Debug)]
+pub struct FnSpec {
+    pub name: String,
+    pub doc: String,
+    pub args: Vec<Arg>,
+    pub outputs: Vec<Output>,
+}
+
+/// Operation counts of emitted code (what one call costs, before the compiler's own work).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct OpCount {
+    pub adds: usize,
+    pub muls: usize,
+    pub divs: usize,
+    pub calls: usize,
+    pub lets: usize,
+}
+
+impl std::ops::AddAssign for OpCount {
+    fn add_assign(&mut self, o: OpCount) {
+        self.adds += o.adds;
+        self.muls += o.muls;
+        self.divs += o.divs;
+        self.calls += o.calls;
+        self.lets += o.lets;
+    }
+}
+
+impl fmt::Display for OpCount {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} adds, {} muls, {} divs, {} calls, {} shared subexpressions",
+            self.adds, self.muls, self.divs, self.calls, self.lets
+        )
+    }
+}
+
+/// A generated Rust file under construction.
+#[derive(Default)]
+pub struct RustModule {
+    header: Vec<String>,
+    items: Vec<TokenStream>,
+    /// How body constants are spelled in code (`PHI_BAR[2]`).
+    const_paths: BTreeMap<Sym, TokenStream>,
+    ops: Vec<(String, OpCount)>,
+}
+
+/// A float literal that round-trips exactly (`{:?}` is the shortest exact form; it uses an
+/// exponent for very large or small magnitudes instead of hundreds of digits).
+pub fn float_lit(x: f64) -> Result<TokenStream, f64> {
+    if !x.is_finite() {
+        return Err(x);
+    }
+    let mut s = format!("{:?}", x.abs());
+    if !s.contains('.') && !s.contains('e') {
+        s.push_str(".0");
+    }
+    if s.contains('e') && !s.contains('.') {
+        // `1e-300` is a valid float literal, but keep one form: mantissa with a dot.
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        s = format!("{m}.0e{e}");
+    }
+    let lit = Literal::from_str(&s).map_err(|_| x)?;
+    Ok(if x < 0.0 { quote!(-#lit) } else { quote!(#lit) })
+}
+
+fn usize_lit(n: usize) -> Literal {
+    Literal::usize_unsuffixed(n)
+}
+
+fn shape_type(shape: Shape) -> TokenStream {
+    match shape {
+        Shape::Scalar => quote!(f64),
+        Shape::Vector(n) => {
+            let n = usize_lit(n);
+            quote!(SVector<f64, #n>)
+        }
+        Shape::Matrix(r, c) => {
+            let (r, c) = (usize_lit(r), usize_lit(c));
+            quote!(SMatrix<f64, #r, #c>)
+        }
+        Shape::Slice(_) => quote!([f64]),
+    }
+}
+
+impl RustModule {
+    /// A module whose file starts with the given header lines (`// ` is prepended).
+    pub fn new(header: &[String]) -> Self {
+        RustModule {
+            header: header.to_vec(),
+            ..Default::default()
+        }
+    }
+
+    /// Declares how a constant symbol is written in emitted code.
+    pub fn bind_const(&mut self, s: Sym, path: TokenStream) {
+        self.const_paths.insert(s, path);
+    }
+
+    /// Adds hand-assembled items (constants, trait impls).
+    pub fn item(&mut self, t: TokenStream) {
+        self.items.push(t);
+    }
+
+    /// `pub const NAME: f64 = value;` with a doc line.
+    pub fn const_scalar(&mut self, name: &str, value: f64, doc: &str) -> Result<(), EmitError> {
+        let id = format_ident!("{}", name);
+        let v = float_lit(value).map_err(|value| EmitError::NonFinite {
+            function: name.into(),
+            value,
+        })?;
+        self.items
+            .push(quote! { #[doc = #doc] pub const #id: f64 = #v; });
+        Ok(())
+    }
+
+    /// `pub const NAME: [f64; N] = [...];`
+    pub fn const_array(&mut self, name: &str, values: &[f64], doc: &str) -> Result<(), EmitError> {
+        let id = format_ident!("{}", name);
+        let n = usize_lit(values.len());
+        let vs = values
+            .iter()
+            .map(|&v| float_lit(v))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|value| EmitError::NonFinite {
+                function: name.into(),
+                value,
+            })?;
+        self.items
+            .push(quote! { #[doc = #doc] pub const #id: [f64; #n] = [#(#vs),*]; });
+        Ok(())
+    }
+
+    /// `pub const NAME: [[f64; C]; R] = [...];` (row-major, as one reads a matrix).
+    pub fn const_table(
+        &mut self,
+        name: &str,
+        rows: &[Vec<f64>],
+        doc: &str,
+    ) -> Result<(), EmitError> {
+        let id = format_ident!("{}", name);
+        let r = usize_lit(rows.len());
+        let c = usize_lit(rows.first().map_or(0, |x| x.len()));
+        let mut rs = Vec::new();
+        for row in rows {
+            let vs = row
+                .iter()
+                .map(|&v| float_lit(v))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|value| EmitError::NonFinite {
+                    function: name.into(),
+                    value,
+                })?;
+            rs.push(quote!([#(#vs),*]));
+        }
+        self.items
+            .push(quote! { #[doc = #doc] pub const #id: [[f64; #c]; #r] = [#(#rs),*]; });
+        Ok(())
+    }
+
+    /// Operation counts of every function emitted so far, in order.
+    pub fn op_counts(&self) -> &[(String, OpCount)] {
+        &self.ops
+    }
+
+    /// Total operation count.
+    pub fn total_ops(&self) -> OpCount {
+        let mut t = OpCount::default();
+        for (_, c) in &self.ops {
+            t += *c;
+        }
+        t
+    }
+
+    /// Emits one function. Matrices whose entries are all numeric constants become a `const`
+    /// item next to the function (named `<FUNCTION>_<OUTPUT>`), which the function copies.
+    pub fn function(&mut self, arena: &Arena, spec: &FnSpec) -> Result<OpCount, EmitError> {
+        for o in &spec.outputs {
+            if o.entries.len() != o.shape.len() {
+                return Err(EmitError::ShapeMismatch {
+                    function: spec.name.clone(),
+                    output: o.name.clone(),
+                    got: o.entries.len(),
+                    want: o.shape.len(),
+                });
+            }
+        }
+        let mut em = FnEmitter::new(arena, spec, &self.const_paths);
+        let tokens = em.emit(&mut self.items)?;
+        self.items.push(tokens);
+        self.ops.push((spec.name.clone(), em.ops));
+        Ok(em.ops)
+    }
+
+    /// The formatted file.
+    pub fn render(&self) -> Result<String, EmitError> {
+        let items = &self.items;
+        let file: syn::File =
+            syn::parse2(quote!(#(#items)*)).map_err(|e| EmitError::Syntax(e.to_string()))?;
+        let mut out = String::new();
+        for h in &self.header {
+            out.push_str("// ");
+            out.push_str(h);
+            out.push('\n');
+        }
+        out.push('\n');
+        out.push_str(&prettyplease::unparse(&file));
+        Ok(out)
+    }
+}
+
+/// Emission state for one function.
+struct FnEmitter<'a> {
+    arena: &'a Arena,
+    spec: &'a FnSpec,
+    const_paths: &'a BTreeMap<Sym, TokenStream>,
+    /// Nodes bound to a local name (`let`s and argument components).
+    names: HashMap<Id, Ident>,
+    ops: OpCount,
+}
+
+impl<'a> FnEmitter<'a> {
+    fn new(
+        arena: &'a Arena,
+        spec: &'a FnSpec,
+        const_paths: &'a BTreeMap<Sym, TokenStream>,
+    ) -> Self {
+        FnEmitter {
+            arena,
+            spec,
+            const_paths,
+            names: HashMap::new(),
+            ops: OpCount::default(),
+        }
+    }
+
+    fn emit(&mut self, items: &mut Vec<TokenStream>) -> Result<TokenStream, EmitError> {
+        let a = self.arena;
+        let fname = format_ident!("{}", self.spec.name);
+        let doc = &self.spec.doc;
+
+        // Roots: every non-zero entry of every output not turned into a const.
+        let mut const_outputs: Vec<bool> = Vec::new();
+        let mut roots = Vec::new();
+        for o in &self.spec.outputs {
+            let all_numeric = matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_))
+                && o.entries.iter().all(|&e| a.as_const(e).is_some());
+            const_outputs.push(all_numeric);
+            if !all_numeric {
+                roots.extend(o.entries.iter().copied().filter(|&e| !a.is_zero(e)));
+            }
+        }
+
+        // Use counts over the DAG (a square or cube counts its base twice or thrice, since it
+        // is written as a product).
+        let order = a.reachable(&roots);
+        let mut uses: HashMap<Id, usize> = HashMap::new();
+        for &r in &roots {
+            *uses.entry(r).or_default() += 1;
+        }
+        for &id in &order {
+            match a.node(id) {
+                Node::Pow(b, k) if (2..=3).contains(&k.abs()) => {
+                    *uses.entry(*b).or_default() += k.unsigned_abs() as usize
+                }
+                n => {
+                    for &c in n.children() {
+                        *uses.entry(c).or_default() += 1;
+                    }
+                }
+            }
+        }
+
+        // Arguments: bind the components that are used.
+        let mut params = Vec::new();
+        let mut body = Vec::new();
+        let used: std::collections::HashSet<Id> = order.iter().copied().collect();
+        for arg in &self.spec.args {
+            let an = format_ident!("{}", arg.name);
+            let ty = shape_type(arg.shape);
+            let any_used = arg.syms.iter().flatten().any(|&s| {
+                // Symbols are interned nodes; look them up without creating any.
+                order
+                    .iter()
+                    .any(|&id| matches!(a.node(id), Node::Sym(t) if *t == s))
+            });
+            let an_used = if any_used {
+                an.clone()
+            } else {
+                format_ident!("_{}", arg.name)
+            };
+            params.push(match arg.shape {
+                Shape::Scalar => quote!(#an_used: f64),
+                _ => quote!(#an_used: &#ty),
+            });
+            for (k, s) in arg.syms.iter().enumerate() {
+                let Some(s) = s else { continue };
+                let Some(&id) = order
+                    .iter()
+                    .find(|&&id| matches!(a.node(id), Node::Sym(t) if t == s))
+                else {
+                    continue;
+                };
+                if !used.contains(&id) {
+                    continue;
+                }
+                let local = format_ident!("{}", a.sym_name(*s));
+                let k = usize_lit(k);
+                body.push(match arg.shape {
+                    Shape::Scalar => quote!(let #local = #an;),
+                    _ => quote!(let #local = #an[#k];),
+                });
+                self.names.insert(id, local);
+            }
+        }
+
+        // Shared subexpressions, in id (topological) order.
+        let mut n_lets = 0usize;
+        for &id in &order {
+            let shared = uses.get(&id).copied().unwrap_or(0) >= 2;
+            let leaf = matches!(a.node(id), Node::Const(_) | Node::Sym(_));
+            if shared && !leaf {
+                let rhs = self.expr(id, 0)?;
+                let name = format_ident!("t{}", n_lets);
+                n_lets += 1;
+                body.push(quote!(let #name = #rhs;));
+                self.names.insert(id, name);
+            }
+        }
+        self.ops.lets = n_lets;
+
+        // Outputs.
+        let mut ret = None;
+        for (o, &is_const) in self.spec.outputs.iter().zip(&const_outputs) {
+            let on = format_ident!("{}", o.name);
+            let ty = shape_type(o.shape);
+            match o.shape {
+                Shape::Scalar => {
+                    let e = self.expr(o.entries[0], 0)?;
+                    ret = Some(e);
+                }
+                Shape::Vector(_) | Shape::Matrix(..) => {
+                    params.push(quote!(#on: &mut #ty));
+                    let cols = match o.shape {
+                        Shape::Matrix(_, c) => c,
+                        _ => 1,
+                    };
+                    if is_const {
+                        let cname = format_ident!(
+                            "{}_{}",
+                            self.spec.name.to_uppercase(),
+                            o.name.to_uppercase()
+                        );
+                        let rows = o.entries.len() / cols;
+                        let mut columns = Vec::new();
+                        for c in 0..cols {
+                            let mut col = Vec::new();
+                            for r in 0..rows {
+                                let v = a.as_const(o.entries[r * cols + c]).unwrap_or(0.0);
+                                col.push(float_lit(v).map_err(|value| EmitError::NonFinite {
+                                    function: self.spec.name.clone(),
+                                    value,
+                                })?);
+                            }
+                            columns.push(quote!([#(#col),*]));
+                        }
+                        let cdoc = format!(
+                            "The constant `{}` output of [`{}`].",
+                            o.name, self.spec.name
+                        );
+                        items.push(quote! {
+                            #[doc = #cdoc]
+                            pub const #cname: #ty = #ty::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
+                        });
+                        body.push(quote!(*#on = #cname;));
+                        continue;
+                    }
+                    if o.entries.iter().any(|&e| a.is_zero(e)) {
+                        body.push(quote!(#on.fill(0.0);));
+                    }
+                    for (k, &e) in o.entries.iter().enumerate() {
+                        if a.is_zero(e) {
+                            continue;
+                        }
+                        let v = self.expr(e, 0)?;
+                        let idx = match o.shape {
+                            Shape::Matrix(..) => {
+                                let (r, c) = (usize_lit(k / cols), usize_lit(k % cols));
+                                quote!((#r, #c))
+                            }
+                            _ => {
+                                let k = usize_lit(k);
+                                quote!(#k)
+                            }
+                        };
+                        body.push(quote!(#on[#idx] = #v;));
+                    }
+                }
+                Shape::Slice(_) => {
+                    return Err(EmitError::ShapeMismatch {
+                        function: self.spec.name.clone(),
+                        output: o.name.clone(),
+                        got: o.entries.len(),
+                        want: 0,
+                    });
+                }
+            }
+        }
+        let sig_ret = if ret.is_some() {
+            quote!(-> f64)
+        } else {
+            quote!()
+        };
+        let tail = ret.unwrap_or_default();
+        Ok(quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn #fname(#(#params),*) #sig_ret {
+                #(#body)*
+                #tail
+            }
+        })
+    }
+
+    fn unbound(&self, s: Sym) -> EmitError {
+        EmitError::UnboundSymbol {
+            function: self.spec.name.clone(),
+            symbol: self.arena.sym_name(s).to_string(),
+        }
+    }
+
+    fn lit(&self, x: f64) -> Result<TokenStream, EmitError> {
+        float_lit(x).map_err(|value| EmitError::NonFinite {
+            function: self.spec.name.clone(),
+            value,
+        })
+    }
+
+    /// An atom: a bound name, a constant path, or a parenthesised expression.
+    fn atom(&mut self, id: Id) -> Result<TokenStream, EmitError> {
+        let t = self.expr(id, 2)?;
+        Ok(t)
+    }
+
+    /// Tokens for `id` in a context of precedence `ctx` (0 sum, 1 product, 2 atom/receiver).
+    fn expr(&mut self, id: Id, ctx: u8) -> Result<TokenStream, EmitError> {
+        if let Some(n) = self.names.get(&id) {
+            return Ok(quote!(#n));
+        }
+        let a = self.arena;
+        match a.node(id) {
+            Node::Const(b) => {
+                let x = f64::from_bits(*b);
+                let l = self.lit(x)?;
+                Ok(if x < 0.0 && ctx > 0 { quote!((#l)) } else { l })
+            }
+            Node::Sym(s) => match self.const_paths.get(s) {
+                Some(p) => Ok(p.clone()),
+                None => Err(self.unbound(*s)),
+            },
+            Node::Add(xs) => {
+                let mut t = TokenStream::new();
+                for (k, &x) in xs.iter().enumerate() {
+                    let (neg, mag) = self.split_sign(x);
+                    let term = match mag {
+                        Some(m) => self.product(m.0, &m.1, 1)?,
+                        None => self.expr(x, 1)?,
+                    };
+                    if k == 0 {
+                        t.extend(if neg { quote!(-#term) } else { term });
+                    } else {
+                        self.ops.adds += 1;
+                        t.extend(if neg {
+                            quote!(- #term)
+                        } else {
+                            quote!(+ #term)
+                        });
+                    }
+                }
+                Ok(if ctx > 0 { quote!((#t)) } else { t })
+            }
+            Node::Mul(xs) => {
+                let (c, rest) = match a.as_const(xs[0]) {
+                    Some(c) => (c, xs[1..].to_vec()),
+                    None => (1.0, xs.to_vec()),
+                };
+                if c < 0.0 {
+                    let inner = self.product(-c, &rest, 1)?;
+                    Ok(if ctx > 0 {
+                        quote!((-#inner))
+                    } else {
+                        quote!(-#inner)
+                    })
+                } else {
+                    let inner = self.product(c, &rest, ctx)?;
+                    Ok(inner)
+                }
+            }
+            Node::Pow(b, k) => {
+                let k = *k;
+                if k < 0 {
+                    let den = self.power(*b, -k, 2)?;
+                    self.ops.divs += 1;
+                    let t = quote!(1.0 / #den);
+                    return Ok(if ctx > 0 { quote!((#t)) } else { t });
+                }
+                self.power(*b, k, ctx)
+            }
+            Node::Call(f, x) => {
+                let recv = self.atom(*x)?;
+                let m = format_ident!("{}", f.name());
+                self.ops.calls += 1;
+                Ok(quote!(#recv.#m()))
+            }
+        }
+    }
+
+    /// `b^k` for `k ≥ 1`: products for squares and cubes (the base is a `let` or a leaf then,
+    /// see the use counts), `powi` beyond.
+    fn power(&mut self, b: Id, k: i32, ctx: u8) -> Result<TokenStream, EmitError> {
+        let base = self.atom(b)?;
+        if k == 1 {
+            return Ok(base);
+        }
+        if k <= 3 {
+            self.ops.muls += (k - 1) as usize;
+            let mut t = base.clone();
+            for _ in 1..k {
+                t = quote!(#t * #base);
+            }
+            return Ok(if ctx > 1 { quote!((#t)) } else { t });
+        }
+        let kl = Literal::i32_unsuffixed(k);
+        self.ops.calls += 1;
+        Ok(quote!(#base.powi(#kl)))
+    }
+
+    /// `(true, Some((|c|, factors)))` for a product with a negative coefficient or a negative
+    /// constant.
+    fn split_sign(&self, id: Id) -> (bool, Option<(f64, Vec<Id>)>) {
+        let a = self.arena;
+        if self.names.contains_key(&id) {
+            return (false, None);
+        }
+        match a.node(id) {
+            Node::Mul(xs) => match a.as_const(xs[0]) {
+                Some(c) if c < 0.0 => (true, Some((-c, xs[1..].to_vec()))),
+                _ => (false, None),
+            },
+            Node::Const(b) if f64::from_bits(*b) < 0.0 => {
+                (true, Some((-f64::from_bits(*b), vec![])))
+            }
+            _ => (false, None),
+        }
+    }
+
+    /// `c * f1 * f2 / (d1 * d2)` for a non-negative `c`.
+    fn product(&mut self, c: f64, factors: &[Id], ctx: u8) -> Result<TokenStream, EmitError> {
+        let a = self.arena;
+        let mut num = Vec::new();
+        let mut den = Vec::new();
+        if c != 1.0 || factors.is_empty() {
+            num.push(self.lit(c)?);
+        }
+        for &f in factors {
+            match a.node(f) {
+                Node::Pow(b, k) if *k < 0 && !self.names.contains_key(&f) => {
+                    den.push(self.power(*b, -k, 2)?);
+                }
+                _ => num.push(self.expr(f, 1)?),
+            }
+        }
+        if num.is_empty() {
+            num.push(quote!(1.0));
+        }
+        self.ops.muls += num.len().saturating_sub(1) + den.len().saturating_sub(1);
+        let mut it = num.into_iter();
+        let mut t = it.next().unwrap_or_default();
+        for n in it {
+            t = quote!(#t * #n);
+        }
+        if !den.is_empty() {
+            self.ops.divs += 1;
+            let d = if den.len() == 1 {
+                den.pop().unwrap_or_default()
+            } else {
+                let mut it = den.into_iter();
+                let mut d = it.next().unwrap_or_default();
+                for n in it {
+                    d = quote!(#d * #n);
+                }
+                quote!((#d))
+            };
+            t = quote!(#t / #d);
+        }
+        let multi = factors.len() + usize::from(c != 1.0) > 1;
+        Ok(if ctx > 1 && multi { quote!((#t)) } else { t })
+    }
+}
+
+/// Identifiers for generated items must be valid Rust.
+pub fn ident(name: &str) -> Ident {
+    Ident::new(name, Span::call_site())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn literals_round_trip_and_never_print_hundreds_of_digits() {
+        for x in [1e-300, 2.5, 0.1, 1e21, 123456789.125, 5e-324, -3.0] {
+            let s = float_lit(x).unwrap().to_string().replace(' ', "");
+            assert!(s.len() < 30, "{s}");
+            let back: f64 = s.parse().unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{s}");
+        }
+        assert!(float_lit(f64::NAN).is_err());
+        assert!(float_lit(f64::INFINITY).is_err());
+    }
+
+    #[test]
+    fn shared_nodes_become_lets_and_zeros_are_not_written() {
+        let mut a = Arena::new();
+        let x = a.symbol("x");
+        let y = a.symbol("y");
+        let xe = a.sym(x);
+        let ye = a.sym(y);
+        let s = a.add2(xe, ye);
+        let sn = a.sin(s);
+        let e1 = a.mul2(sn, xe);
+        let e2 = a.mul2(sn, ye);
+        let z = a.zero();
+        let mut m = RustModule::new(&["test".into()]);
+        let ops = m
+            .function(
+                &a,
+                &FnSpec {
+                    name: "f".into(),
+                    doc: "doc".into(),
+                    args: vec![Arg {
+                        name: "v".into(),
+                        shape: Shape::Vector(2),
+                        syms: vec![Some(x), Some(y)],
+                    }],
+                    outputs: vec![Output {
+                        name: "out".into(),
+                        shape: Shape::Vector(3),
+                        entries: vec![e1, z, e2],
+                    }],
+                },
+            )
+            .unwrap();
+        let text = m.render().unwrap();
+        assert!(text.contains("let t0 = (x + y).sin();"), "{text}");
+        assert!(text.contains("out.fill(0.0);"), "{text}");
+        assert!(!text.contains("out[1]"), "{text}");
+        assert_eq!(ops.calls, 1);
+        assert_eq!(ops.lets, 1);
+    }
+}
