@@ -216,6 +216,7 @@ impl ModeSet {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops read like the formulas
 mod tests {
     use super::*;
     use crate::quadrature::GaussLegendre;

@@ -82,6 +82,7 @@ impl GaussLegendre {
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index loops read like the formulas
 mod tests {
     use super::*;
 
