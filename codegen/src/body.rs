@@ -13,9 +13,9 @@ use crate::spec::{
     SrcSpan,
 };
 
-/// Largest number of modes accepted per field (guards allocation on absurd input; far beyond
-/// what the first-order equations need).
-pub const MAX_MODES: usize = 500;
+/// Largest number of modes accepted per field: far beyond what the first-order equations
+/// need, and it bounds the quadrature work (≈ 3300 points × n² for K) on absurd input.
+pub const MAX_MODES: usize = 100;
 
 /// Relative tolerance of the quadratic-form test on the strain energy (THEORY: e(0) = 0,
 /// e(2v) = 4e(v), polarisation consistent) and of station round-off at the line's ends.
@@ -25,15 +25,17 @@ const QUADRATIC_TOL: f64 = 1e-12;
 /// admissible functions are then (nearly) dependent on the rigid-body fields.
 const PIVOT_TOL: f64 = 1e-12;
 
-/// Quadrature plan `(order, panels)` for a field of this family: Gauss–Legendre of order
-/// max(8, n + 3) on 4n + 8 equal panels. With order 8 a panel spans at most ≈ 0.8 rad of the
-/// highest mode's wave (βL ≈ (n + ½)π over 4n + 8 panels), so the K eigenvalues of 16
-/// free–free modes are right to ~1e-13 (tested to 1e-8 here, 1e-10 is the contract); the
-/// order n + 3 makes ∫X²φ_iφ_j dm exact for polynomial modes on a uniform line.
+/// Quadrature plan `(order, panels)` for a field of this family: Gauss–Legendre of order 8
+/// (polynomials: max(8, n + 3), at most 20) on 4n + 8 equal panels. A panel then spans at
+/// most ≈ 0.8 rad of the highest beam mode's wave (βL ≈ (n + ½)π over 4n + 8 panels), so the
+/// 8-point rule's error term (h·β)^16/16! is below rounding: the K eigenvalues of 16 and 40
+/// free–free modes come out to ~3e-15 relative (contract: 1e-10). The order n + 3 makes
+/// ∫X²φ_iφ_j dm exact for polynomial modes on a uniform line; beyond 17 polynomial modes M̂0
+/// is numerically singular anyway (Hilbert-like Gram matrix), hence the cap.
 pub fn quadrature_plan(family: Family) -> (usize, usize) {
     let n = family.modes();
     let order = match family {
-        Family::Polynomial { .. } => 8.max(n + 3),
+        Family::Polynomial { .. } => (n + 3).clamp(8, 20),
         Family::FreeFreeBeam { .. } | Family::ClampedFreeBeam { .. } => 8,
     };
     (order, 4 * n + 8)
@@ -958,11 +960,47 @@ mod tests {
         assert!((v - 1.0 / 8.0).abs() < tol); // ∫ x² x² x³ dx
     }
 
+    /// THEORY 7.5: the free body's lowest elastic frequency with the three polynomial
+    /// functions is 22.564 (Ritz value above the exact 22.373): eigenvalues of (K, M_s) with
+    /// the rigid motions condensed out, M_s = M − [Φ̄;Φ̃]ᵀ [[m, S_o],[S_o, I_o]]⁻¹ [Φ̄;Φ̃].
+    #[test]
+    fn theory_7_5_free_body_ritz_frequency() {
+        let spec = beam(
+            1.0,
+            1.0,
+            1.0,
+            Family::Polynomial { modes: 3 },
+            Origin::At(num(0.0)),
+        );
+        let b = ok(&spec);
+        let det = b.m * b.i_o - b.s_o * b.s_o;
+        let inv = [[b.i_o / det, -b.s_o / det], [-b.s_o / det, b.m / det]];
+        let mut ms = b.m_qq.clone();
+        for i in 0..3 {
+            for j in 0..3 {
+                let (ci, cj) = (
+                    [b.phi_bar[i], b.phi_tilde[i]],
+                    [b.phi_bar[j], b.phi_tilde[j]],
+                );
+                for r in 0..2 {
+                    for c in 0..2 {
+                        ms[i][j] -= ci[r] * inv[r][c] * cj[c];
+                    }
+                }
+            }
+        }
+        let w1 = gen_eig(&b.k, &ms)[0].sqrt();
+        eprintln!("free-body Ritz frequency {w1}");
+        assert!((w1 - 22.564).abs() < 5e-4, "{w1}");
+        // Exact free–free value for comparison: (4.7300…)² = 22.373.
+        assert!((free_free_roots(1)[0].powi(2) - 22.373).abs() < 5e-4);
+    }
+
     /// Uniform free–free beam, L = 2, ρA = 2.7, EI = 700, mean axes.
     #[test]
     fn free_free_beam_mean_axes_and_frequencies() {
         let (len, rho_a, ei) = (2.0, 2.7, 700.0);
-        for modes in [4, 16] {
+        for modes in [4, 16, 40] {
             let spec = beam(
                 len,
                 rho_a,
@@ -1256,6 +1294,28 @@ mod tests {
             span: sp(),
         });
         assert!(err(&s).contains("hub mass must not be negative"));
+    }
+
+    /// Independent problems are reported together, each at its own span.
+    #[test]
+    fn independent_errors_are_reported_at_once() {
+        let mut s = base();
+        s.mass_per_length = ScalarExpr::Num(-2.7, span_of("0.0 - 2.7"));
+        s.loads = vec![LoadSpec {
+            name: "push".into(),
+            kind: LoadKind::Force {
+                dir: ForceDir::BodyY,
+                at: bin(BinOp::Mul, num(3.0), name("len")).with_span(span_of("3.0 * L")),
+            },
+            span: span_of("load push"),
+        }];
+        let e = integrate(&s, SRC).unwrap_err();
+        let at: Vec<(usize, usize)> = e
+            .diagnostics
+            .iter()
+            .map(|d| (d.span.line, d.span.column))
+            .collect();
+        assert_eq!(at, vec![(4, 19), (6, 37)]);
     }
 
     impl ScalarExpr {
