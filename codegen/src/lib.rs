@@ -5,9 +5,12 @@
 //! public build API (`Builder`). It must not depend on the runtime crate nor do numerics at
 //! the generated model's run time: everything here runs at build time.
 
+pub mod body;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod modes;
+pub mod quadrature;
 #[doc(hidden)]
 pub mod samples;
 pub mod spec;
