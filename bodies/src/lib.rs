@@ -1,1 +1,3 @@
 //! quasiflex-bodies: the shipped bodies.
+
+pub mod hand;
