@@ -249,7 +249,7 @@ pub fn angular_momentum_about_origin(points: &[Point], g: &[f64], gd: &[f64]) ->
 #[cfg(test)]
 mod tests {
     use super::super::planar_beam::{
-        eq17, eq18, eq19, eq20, eq21, eq22, eq23, full_residual, full_residual_body,
+        d_q, eq17, eq18, eq19, eq20, eq21, eq22, eq23, full_residual, full_residual_body,
         zero_elastic_residual,
     };
     use super::super::testutil::Rng;
@@ -401,24 +401,7 @@ mod tests {
         let mut worst0: f64 = 0.0;
         let mut worst1: f64 = 0.0;
         for _ in 0..30 {
-            let z = ZeroOrder {
-                theta: 3.0 * rng.uniform(),
-                dtheta: 2.0 * rng.uniform(),
-                ddtheta: rng.uniform(),
-                ddrx: rng.uniform(),
-                ddry: rng.uniform(),
-            };
-            let f = FirstOrder {
-                theta: rng.uniform(),
-                dtheta: rng.uniform(),
-                ddtheta: rng.uniform(),
-                ddrx: rng.uniform(),
-                ddry: rng.uniform(),
-                q: rng.vec(3),
-                dq: rng.vec(3),
-                ddq: rng.vec(3),
-            };
-            let r0 = rng.vec(2);
+            let (z, f) = zero_first(&mut rng);
             let (f0, f1) = (
                 [rng.uniform(), rng.uniform()],
                 [rng.uniform(), rng.uniform()],
@@ -426,32 +409,8 @@ mod tests {
             let (m0, m1) = (rng.uniform(), rng.uniform());
             let (q0e, q1e) = (rng.vec(3), rng.vec(3));
             let x_p = 0.5 * (rng.uniform() + 1.0);
-
-            let state = |e: f64| {
-                let g = [
-                    r0[0] + e * rng_free(0),
-                    r0[1] + e * rng_free(1),
-                    z.theta + e * f.theta,
-                ]
-                .into_iter()
-                .chain(f.q.iter().map(|q| e * q))
-                .collect::<Vec<f64>>();
-                let gd = [0.3 + e * 0.1, -0.2 + e * 0.4, z.dtheta + e * f.dtheta]
-                    .into_iter()
-                    .chain(f.dq.iter().map(|v| e * v))
-                    .collect::<Vec<f64>>();
-                let gdd = [
-                    z.ddrx + e * f.ddrx,
-                    z.ddry + e * f.ddry,
-                    z.ddtheta + e * f.ddtheta,
-                ]
-                .into_iter()
-                .chain(f.ddq.iter().map(|a| e * a))
-                .collect::<Vec<f64>>();
-                (g, gd, gdd)
-            };
             let res = |e: f64| {
-                let (g, gd, gdd) = state(e);
+                let [g, gd, gdd] = perturbed(&z, &f, e);
                 let fe = [f0[0] + e * f1[0], f0[1] + e * f1[1]];
                 let qe: Vec<f64> = (0..3).map(|i| q0e[i] + e * q1e[i]).collect();
                 let ld = point_force_loads(&g, fe, x_p, m0 + e * m1, &qe);
@@ -483,8 +442,10 @@ mod tests {
                 residual(&eq18(&d, &z, &loads)),
                 residual(&eq19(&d, &z, &loads)),
             ];
-            let fin = zero_elastic_residual(&d, &z);
-            hand0.extend((0..3).map(|i| fin[i] - loads.q0[i]));
+            // Zero-order elastic row = f_in − Q0 = −d_q.
+            let (fin, dq) = (zero_elastic_residual(&d, &z), d_q(&d, &z, &loads));
+            assert!((0..3).all(|i| (fin[i] - loads.q0[i] + dq[i]).abs() < 1e-15));
+            hand0.extend(dq.iter().map(|v| -v));
             worst0 = worst0.max(max_abs_diff(&zero, &hand0));
 
             let de = deriv(res, 1e-3);
@@ -501,11 +462,195 @@ mod tests {
         }
         eprintln!("zero-order worst {worst0:e}, first-order worst {worst1:e}");
         assert!(worst0 < 1e-13, "zero order {worst0:e}");
-        assert!(worst1 < 1e-9, "first order {worst1:e}");
+        assert!(worst1 < 1e-10, "first order {worst1:e}");
     }
 
-    /// Positions do not enter the planar equations; any fixed perturbation will do.
-    fn rng_free(i: usize) -> f64 {
-        [0.7, -0.4][i]
+    fn zero_first(rng: &mut Rng) -> (ZeroOrder, FirstOrder) {
+        let z = ZeroOrder {
+            theta: 3.0 * rng.uniform(),
+            dtheta: 2.0 * rng.uniform(),
+            ddtheta: rng.uniform(),
+            ddrx: rng.uniform(),
+            ddry: rng.uniform(),
+        };
+        let f = FirstOrder {
+            theta: rng.uniform(),
+            dtheta: rng.uniform(),
+            ddtheta: rng.uniform(),
+            ddrx: rng.uniform(),
+            ddry: rng.uniform(),
+            q: rng.vec(3),
+            dq: rng.vec(3),
+            ddq: rng.vec(3),
+        };
+        (z, f)
+    }
+
+    /// `g(ε) = g0 + ε g1` and its rates for a zero-order motion plus a perturbation.
+    fn perturbed(z: &ZeroOrder, f: &FirstOrder, e: f64) -> [Vec<f64>; 3] {
+        let tail = |v: &[f64]| v.iter().map(|x| e * x).collect::<Vec<f64>>();
+        let mut g = vec![0.7 + 0.1 * e, -0.4 + 0.3 * e, z.theta + e * f.theta];
+        g.extend(tail(&f.q));
+        let mut gd = vec![0.3 + e * 0.1, -0.2 + e * 0.4, z.dtheta + e * f.dtheta];
+        gd.extend(tail(&f.dq));
+        let mut gdd = vec![
+            z.ddrx + e * f.ddrx,
+            z.ddry + e * f.ddry,
+            z.ddtheta + e * f.ddtheta,
+        ];
+        gdd.extend(tail(&f.ddq));
+        [g, gd, gdd]
+    }
+
+    /// THEORY 7.4: in mean axes (o at the mass centre, modes orthogonal to the rigid fields)
+    /// the first-order equations decouple. Witness: the d'Alembert residual, not (S3).
+    #[test]
+    fn mean_axis_body_decouples() {
+        let pts = lumped_beam(12, -0.5, 0.5, 1.0, |x| {
+            vec![
+                x * x - 1.0 / 12.0,
+                x * x * x - 0.15 * x,
+                x.powi(4) - 1.0 / 80.0,
+            ]
+        });
+        let k = vec![
+            vec![50.0, 5.0, 1.0],
+            vec![5.0, 80.0, 2.0],
+            vec![1.0, 2.0, 120.0],
+        ];
+        let d = beam_data(&pts, &k);
+        assert!(d.s_o.abs() < 1e-15);
+        assert!(
+            d.phi_bar
+                .iter()
+                .chain(&d.phi_tilde)
+                .all(|v| v.abs() < 1e-15)
+        );
+        let mut rng = Rng::new(5);
+        for _ in 0..20 {
+            let (z, f) = zero_first(&mut rng);
+            let (l0, l1) = (rng.vec(6), rng.vec(6));
+            let res = |e: f64| {
+                let [g, gd, gdd] = perturbed(&z, &f, e);
+                let ld: Vec<f64> = (0..6).map(|i| l0[i] + e * l1[i]).collect();
+                inertial_residual(&pts, &k, &g, &gd, &gdd, &ld)
+            };
+            let (r0, de) = (res(0.0), deriv(res, 1e-3));
+            let mq = |i: usize| {
+                dot(&d.m_qq[i], &f.ddq) + dot(&k[i], &f.q)
+                    - z.dtheta * z.dtheta * dot(&d.m_qq[i], &f.q)
+            };
+            let mut expect = vec![
+                d.m * f.ddrx - l1[0],
+                d.m * f.ddry - l1[1],
+                d.i_o * f.ddtheta - l1[2],
+            ];
+            expect.extend((0..3).map(|i| mq(i) - l1[3 + i]));
+            assert!(max_abs_diff(&de, &expect) < 1e-10);
+            assert!(max_abs_diff(&r0[3..], &[-l0[3], -l0[4], -l0[5]]) < 1e-14);
+
+            // The hand equations keep only the decoupled terms.
+            let mut loads = PlanarLoads::zero(3);
+            (loads.fx1, loads.fy1, loads.mo1) = (l1[0], l1[1], l1[2]);
+            (loads.q0, loads.q1) = (l0[3..].to_vec(), l1[3..].to_vec());
+            let live = |t: &[crate::hand::Term]| {
+                let mut v: Vec<String> = t
+                    .iter()
+                    .filter(|t| t.value.abs() > 1e-13)
+                    .map(|t| t.key.clone())
+                    .collect();
+                v.sort();
+                v
+            };
+            assert_eq!(live(&eq20(&d, &z, &f, &loads)), ["F_x1", "m*ddRx1"]);
+            assert_eq!(live(&eq21(&d, &z, &f, &loads)), ["F_y1", "m*ddRy1"]);
+            assert_eq!(live(&eq22(&d, &z, &f, &loads)), ["I_o*ddtheta1", "M_o1"]);
+            for row in eq23(&d, &z, &f, &loads) {
+                assert_eq!(live(&row), ["K*q", "M*ddq", "Q0", "Q1", "dtheta0^2*M*q"]);
+            }
+        }
+    }
+
+    /// The printed first-order equations fail the same witness (they are not the
+    /// ε-derivative of the full model); the correct ones pass it above.
+    #[test]
+    fn printed_first_order_fails_the_witness() {
+        use super::super::printed;
+        let (_, d) = beam_7_5();
+        let mut rng = Rng::new(9);
+        let (z, f) = zero_first(&mut rng);
+        let loads = PlanarLoads::zero(3);
+        let res = |e: f64| {
+            let [g, gd, gdd] = perturbed(&z, &f, e);
+            full_residual(&d, &g, &gd, &gdd, (0.0, 0.0, 0.0, &[0.0; 3]))
+        };
+        let (r0, de) = (res(0.0), deriv(res, 1e-3));
+        let p = [
+            residual(&printed::eq20(&d, &z, &f, &loads)),
+            residual(&printed::eq21(&d, &z, &f, &loads)),
+            residual(&printed::eq22(&d, &z, &f, &loads)),
+        ];
+        for i in 0..3 {
+            assert!((p[i] - de[i]).abs() > 1e-3, "printed row {i} passes");
+        }
+        for (i, row) in printed::eq23(&d, &z, &f, &loads).iter().enumerate() {
+            assert!((residual(row) - de[3 + i] - r0[3 + i]).abs() > 1e-3);
+        }
+    }
+
+    /// A smooth path: `g(t) = a + b t + c t² + e t³` and its two derivatives.
+    fn path(cf: &[Vec<f64>; 4], t: f64) -> [Vec<f64>; 3] {
+        let n = cf[0].len();
+        let g = (0..n).map(|i| cf[0][i] + t * (cf[1][i] + t * (cf[2][i] + t * cf[3][i])));
+        let gd = (0..n).map(|i| cf[1][i] + t * (2.0 * cf[2][i] + 3.0 * t * cf[3][i]));
+        let gdd = (0..n).map(|i| 2.0 * cf[2][i] + 6.0 * t * cf[3][i]);
+        [g.collect(), gd.collect(), gdd.collect()]
+    }
+
+    /// Energy and momenta from point velocities: their rates are the power and the
+    /// resultants of the d'Alembert residual with no loads; closed forms from (S1).
+    #[test]
+    fn energy_and_momenta_balance() {
+        let (pts, d) = beam_7_5();
+        let k = &d.k;
+        let mut rng = Rng::new(21);
+        for _ in 0..20 {
+            let cf = [rng.vec(6), rng.vec(6), rng.vec(6), rng.vec(6)];
+            let t = 0.5 * rng.uniform();
+            let [g, gd, gdd] = path(&cf, t);
+            let r = inertial_residual(&pts, k, &g, &gd, &gdd, &[0.0; 6]);
+            let at = |s: f64| {
+                let [g, gd, _] = path(&cf, t + s);
+                let p = linear_momentum(&pts, &g, &gd);
+                vec![
+                    energy(&pts, k, &g, &gd),
+                    p[0],
+                    p[1],
+                    angular_momentum_about_origin(&pts, &g, &gd),
+                ]
+            };
+            let rates = deriv(at, 1e-3);
+            let power = dot(&gd, &r);
+            let h_rate = g[0] * r[1] - g[1] * r[0] + r[2];
+            assert!(max_abs_diff(&rates, &[power, r[0], r[1], h_rate]) < 1e-9);
+
+            // Closed forms with body components V = Cᵀ Ṙ, ω = θ̇, p = q̇.
+            let v = rot(-g[2], [gd[0], gd[1]]);
+            let (w, q, p) = (gd[2], &g[3..], &gd[3..]);
+            let (pq, pp) = (dot(&d.phi_bar, q), dot(&d.phi_bar, p));
+            let mv =
+                |x: &[f64], y: &[f64]| -> f64 { (0..3).map(|i| x[i] * dot(&d.m_qq[i], y)).sum() };
+            let pb = rot(g[2], [d.m * v[0] - w * pq, d.m * v[1] + w * d.s_o + pp]);
+            let pi = linear_momentum(&pts, &g, &gd);
+            assert!(max_abs_diff(&pi, &pb) < 1e-13);
+            let t_kin = 0.5
+                * (d.m * (v[0] * v[0] + v[1] * v[1]) - 2.0 * v[0] * w * pq
+                    + w * w * (d.i_o + mv(q, q))
+                    + mv(p, p)
+                    + 2.0 * v[1] * (w * d.s_o + pp)
+                    + 2.0 * w * dot(&d.phi_tilde, p));
+            let e = t_kin + 0.5 * (0..3).map(|i| q[i] * dot(&k[i], q)).sum::<f64>();
+            assert!((energy(&pts, k, &g, &gd) - e).abs() < 1e-13);
+        }
     }
 }
