@@ -36,15 +36,10 @@ pub fn gauss_legendre(n: usize) -> (Vec<f64>, Vec<f64>) {
         for _ in 0..100 {
             // Three-term recurrence gives P_n(z) and P_{n-1}(z).
             let (mut p0, mut p1) = (1.0, z);
-            if n == 1 {
-                p1 = z;
-                p0 = 1.0;
-            } else {
-                for k in 2..=n {
-                    let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
+            for k in 2..=n {
+                let p2 = ((2 * k - 1) as f64 * z * p1 - (k - 1) as f64 * p0) / k as f64;
+                p0 = p1;
+                p1 = p2;
             }
             dp = n as f64 * (z * p1 - p0) / (z * z - 1.0);
             let dz = p1 / dp;
