@@ -9,6 +9,7 @@ pub mod body;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod lagrange;
 pub mod modes;
 pub mod quadrature;
 #[doc(hidden)]
