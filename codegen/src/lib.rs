@@ -5,6 +5,7 @@
 //! public build API (`Builder`). It must not depend on the runtime crate nor do numerics at
 //! the generated model's run time: everything here runs at build time.
 
+pub mod dsl;
 pub mod error;
 pub mod expr;
 pub mod spec;
