@@ -92,15 +92,23 @@ pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
         d: Draft::default(),
         diags: Vec::new(),
     };
-    match TokenStream::from_str(source) {
+    let tokens = match too_deep(source) {
+        Some(at) => Err(Ok(at)),
+        None => TokenStream::from_str(source).map_err(|e| Err(e.span())),
+    };
+    match tokens {
         Ok(tokens) => {
             let res = (|input: ParseStream| parse_top(input, &mut cx)).parse2(tokens);
             if let Err(e) = res {
                 cx.syn_error(e);
             }
         }
-        Err(e) => {
-            let span = loc.span(e.span());
+        Err(Ok(at)) => cx.error(
+            loc.at(at),
+            format!("brackets nested more than {MAX_NESTING} deep"),
+        ),
+        Err(Err(span)) => {
+            let span = loc.span(span);
             cx.diags.push(Diagnostic {
                 span,
                 message: "cannot split the file into tokens here: unbalanced `(`, `[` or `{`, \
@@ -129,6 +137,49 @@ pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
     }
 }
 
+/// Bracket nesting accepted in a file. proc-macro2's lexer and syn's token buffer recurse
+/// per level, so absurd nesting would overflow the stack before any depth check of ours.
+const MAX_NESTING: usize = 128;
+
+/// Byte offset of the first bracket nested deeper than [`MAX_NESTING`], skipping comments and
+/// strings (roughly: this is a guard, the tokenizer has the last word).
+fn too_deep(src: &str) -> Option<usize> {
+    let b = src.as_bytes();
+    let (mut depth, mut i) = (0usize, 0usize);
+    while i < b.len() {
+        match (b[i], b.get(i + 1)) {
+            (b'/', Some(b'/')) => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            (b'/', Some(b'*')) => {
+                i += 2;
+                while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 1;
+            }
+            (b'"', _) => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+            }
+            (b'(' | b'[' | b'{', _) => {
+                depth += 1;
+                if depth > MAX_NESTING {
+                    return Some(i);
+                }
+            }
+            (b')' | b']' | b'}', _) => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
 // ---------------------------------------------------------------------------------------------
 // Spans
 
@@ -138,13 +189,19 @@ pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
 struct Locator<'s> {
     src: &'s str,
     line_starts: Vec<usize>,
+    /// Nodes of the expression being parsed (see [`MAX_NODES`]).
+    nodes: Cell<usize>,
 }
 
 impl<'s> Locator<'s> {
     fn new(src: &'s str) -> Self {
         let mut line_starts = vec![0];
         line_starts.extend(src.match_indices('\n').map(|(i, _)| i + 1));
-        Locator { src, line_starts }
+        Locator {
+            src,
+            line_starts,
+            nodes: Cell::new(0),
+        }
     }
 
     /// Byte offset of a 1-based line and 0-based char column.
@@ -994,8 +1051,24 @@ fn int_literal(c: ParseStream, msg: &str) -> syn::Result<(i64, Span)> {
 // ---------------------------------------------------------------------------------------------
 // Expressions
 
+/// Operands and operators allowed in one expression. Every later pass recurses over the tree
+/// (as does its `Drop`), so a long chain must not reach the depth of the thread's stack.
+const MAX_NODES: usize = 512;
+
 fn parse_expr(input: ParseStream, loc: &Locator) -> syn::Result<ScalarExpr> {
+    loc.nodes.set(0);
     parse_binary(input, loc, 1, 0)
+}
+
+fn count_node(input: ParseStream, loc: &Locator) -> syn::Result<()> {
+    loc.nodes.set(loc.nodes.get() + 1);
+    if loc.nodes.get() > MAX_NODES {
+        return Err(err(
+            next_span(input),
+            format!("expression longer than {MAX_NODES} operands and operators"),
+        ));
+    }
+    Ok(())
 }
 
 fn parse_binary(
@@ -1009,6 +1082,7 @@ fn parse_binary(
         if prec < min_prec {
             break;
         }
+        count_node(input, loc)?;
         take(input)?;
         // Left associative: the right operand binds only tighter operators.
         let rhs = parse_binary(input, loc, prec + 1, depth)?;
@@ -1092,6 +1166,7 @@ fn peek_binop(input: ParseStream) -> syn::Result<Option<(BinOp, u8)>> {
 }
 
 fn parse_unary(input: ParseStream, loc: &Locator, depth: usize) -> syn::Result<ScalarExpr> {
+    count_node(input, loc)?;
     if depth > MAX_DEPTH {
         return Err(err(
             next_span(input),
@@ -1486,12 +1561,10 @@ fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Option<BodySp
         if let (Some((v, span)), Some(lv)) = (var, lv)
             && v != lv
         {
-            {
-                out.push(Diagnostic {
-                    span: *span,
-                    message: format!("expected the line coordinate `{lv}`, found `{v}`"),
-                });
-            }
+            out.push(Diagnostic {
+                span: *span,
+                message: format!("expected the line coordinate `{lv}`, found `{v}`"),
+            });
         }
     };
     if let Some(l) = &mut d.line {
