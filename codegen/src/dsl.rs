@@ -1,10 +1,11 @@
 //! The `.body` language: Rust tokens (so `//` comments, literals and spans come from
 //! proc-macro2), parsed with `syn` into a [`BodySpec`].
 //!
-//! Grammar (items in any order inside the braces, each ended by `;`):
+//! Grammar (items in any order inside the braces; `//` and `/* */` comments are dropped by the
+//! tokenizer, `///` and `//!` doc comments are accepted and ignored):
 //!
 //! ```text
-//! file    := doc* "body" IDENT "{" (doc* item)* "}"
+//! file    := "//!"* "///"* "body" IDENT "{" ("///"* item)* "}"
 //! item    := "motion" ":" ("planar" | "spatial") ";"
 //!          | "origin" ":" ("mass_center" | "at" "(" IDENT "=" expr ")") ";"
 //!          | "param" IDENT "=" expr ";"
@@ -12,16 +13,27 @@
 //!          | "mass_per_length" "=" expr ";"
 //!          | "field" IDENT ":" "transverse" "(" ("y" | "z") ")" "=" family ";"
 //!          | "strain_energy" "=" expr ";"
-//!          | "hub" "(" "mass" "=" expr "," "inertia" "=" expr ","? ")" ";"   (keys in any order)
-//!          | "load" IDENT ":" ("torque" "(" AXIS ")" | "force" "(" DIR ")" "at" IDENT "=" expr) ";"
-//! family  := ("free_free_beam" | "clamped_free_beam") "(" "modes" "=" INT ")"
-//!          | "polynomial" "(" ("modes" "=" INT | "degree" "=" INT) ")"
+//!          | "hub" "(" hubarg ("," hubarg)* ","? ")" ";"      (mass and inertia, once each)
+//!          | "load" IDENT ":" "torque" "(" ("x" | "y" | "z") ")" ";"
+//!          | "load" IDENT ":" "force" "(" DIR ")" "at" IDENT "=" expr ";"
+//! hubarg  := ("mass" | "inertia") "=" expr
+//! DIR     := "body_x" | "body_y" | "inertial_x" | "inertial_y"
+//! family  := ("free_free_beam" | "clamped_free_beam") "(" "modes" "=" INT ")"   (1..=64)
+//!          | "polynomial" "(" ("modes" "=" INT | "degree" "=" INT) ")"        (degree 2..=65)
 //! expr    := term (("+" | "-") term)*
 //! term    := unary (("*" | "/") unary)*
 //! unary   := "-" unary | primary
-//! primary := NUMBER | IDENT | "(" expr ")" | FUNC "(" expr ")" | "powi" "(" expr "," "-"? INT ")"
+//! primary := NUMBER | IDENT | "(" expr ")"
+//!          | ("sin" | "cos" | "sqrt" | "exp") "(" expr ")"
+//!          | "powi" "(" expr "," "-"? INT ")"
 //!          | ("dx" | "dx2") "(" IDENT ")"
+//! NUMBER  := integer or float literal without suffix, finite as f64
 //! ```
+//!
+//! Required: motion, origin, line, mass_per_length, at least one field, strain_energy; the
+//! `IDENT` after `at` must be the line coordinate. Names: a parameter sees earlier parameters;
+//! line bounds, the origin, hub and force stations see all parameters; mass_per_length also the
+//! line coordinate; strain_energy also the fields (bare `w` is the field's value).
 //!
 //! Syntax errors are recovered from at the next `;` or item keyword, and name checks run over
 //! everything that parsed, so one [`SourceError`] carries every problem in the file.
