@@ -6,6 +6,7 @@
 //! the generated model's run time: everything here runs at build time.
 
 pub mod body;
+pub mod dsl;
 pub mod emit;
 pub mod error;
 pub mod expr;
