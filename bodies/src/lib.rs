@@ -1,3 +1,31 @@
-//! quasiflex-bodies: the shipped bodies.
+//! quasiflex-bodies: the shipped bodies and the reference equations they are checked against.
+//!
+//! Owns the `.body` files of this folder, their generated modules (written by `build.rs` through
+//! the public `quasiflex_codegen::Builder`, never committed), the runtime trait impls that expose
+//! them, and the hand-derived and printed equations of the paper's planar example (`hand`).
+//! It must not contain generated code in git nor physics that the generator should derive.
 
 pub mod hand;
+
+/// Includes one generated module; the single place that owns the lint policy for generated code.
+macro_rules! generated_module {
+    ($(#[$doc:meta])* $name:ident, $file:literal) => {
+        $(#[$doc])*
+        pub mod $name {
+            use nalgebra::{SMatrix, SVector};
+            include!(concat!(env!("OUT_DIR"), "/", $file));
+        }
+    };
+}
+
+generated_module!(
+    /// The uniform free-free beam of `planar_beam.body`, origin at the mass centre (mean axes).
+    planar_beam,
+    "planar_beam.rs"
+);
+generated_module!(
+    /// The same beam with the origin at one end and polynomial shape functions
+    /// (`planar_beam_end.body`): S_o, Φ̄ and Φ̃ are all non-zero.
+    planar_beam_end,
+    "planar_beam_end.rs"
+);

@@ -104,10 +104,14 @@ pub struct BodyIntegrals {
     pub tip: (f64, Vec<f64>),
 }
 
+/// Relative size below which an integral that cancels is a structural zero.
+pub const STRUCTURAL_ZERO: f64 = 1e-12;
+
 impl BodyIntegrals {
     /// `(∫ X^k Π_{i∈modes} φ_i dm, ∫ |X^k Π φ_i| dm)` over `points` (hub mass included, hub
     /// rotary inertia not). The second value is the scale for deciding that the first is a
-    /// structural zero: |value| ≤ 1e-12·scale. Repeated indices multiply (φ_i² for [i, i]).
+    /// structural zero: a value with |value| ≤ 1e-12·scale (cancellation to round-off, as for
+    /// the first moments in mean axes) is returned as exactly 0. Repeated indices multiply.
     ///
     /// # Panics
     /// If a mode index is ≥ `n_modes` (a generator bug, not user input).
@@ -120,6 +124,9 @@ impl BodyIntegrals {
             }
             value += f * p.mass;
             scale += (f * p.mass).abs();
+        }
+        if value.abs() <= STRUCTURAL_ZERO * scale {
+            value = 0.0;
         }
         (value, scale)
     }
@@ -697,24 +704,14 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
         });
     }
 
-    let (mut m, mut s_o, mut i_o) = (0.0, 0.0, hub.1);
-    let (mut phi_bar, mut phi_tilde) = (vec![0.0; n], vec![0.0; n]);
-    let mut m_qq = vec![vec![0.0; n]; n];
-    for p in &points {
-        m += p.mass;
-        s_o += p.x * p.mass;
-        i_o += p.x * p.x * p.mass;
-        for i in 0..n {
-            phi_bar[i] += p.phi[i] * p.mass;
-            phi_tilde[i] += p.x * p.phi[i] * p.mass;
-            for j in 0..=i {
-                m_qq[i][j] += p.phi[i] * p.phi[j] * p.mass;
-            }
-        }
-    }
+    // Stiffness entries that cancel to round-off are structural zeros too (e.g. the coupling
+    // of two orthogonal beam modes).
+    let mut k = k;
     for i in 0..n {
-        for j in 0..i {
-            m_qq[j][i] = m_qq[i][j];
+        for j in 0..n {
+            if i != j && k[i][j].abs() <= STRUCTURAL_ZERO * (k[i][i] * k[j][j]).abs().sqrt() {
+                k[i][j] = 0.0;
+            }
         }
     }
 
@@ -749,7 +746,7 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
         })
         .collect();
 
-    let out = BodyIntegrals {
+    let mut out = BodyIntegrals {
         name: spec.name.clone(),
         n_modes: n,
         params,
@@ -757,16 +754,27 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
         origin_station: x_o,
         points,
         hub_inertia: hub.1,
-        m,
-        s_o,
-        i_o,
-        phi_bar,
-        phi_tilde,
-        m_qq,
+        m: 0.0,
+        s_o: 0.0,
+        i_o: 0.0,
+        phi_bar: vec![0.0; n],
+        phi_tilde: vec![0.0; n],
+        m_qq: vec![vec![0.0; n]; n],
         k,
         loads,
         tip: (b - x_o, modes.eval(b).phi),
     };
+    // The named integrals of THEORY (S1), through `moment` so that structural zeros are exact.
+    out.m = out.moment(0, &[]).0;
+    out.s_o = out.moment(1, &[]).0;
+    out.i_o = out.moment(2, &[]).0 + hub.1;
+    for i in 0..n {
+        out.phi_bar[i] = out.moment(0, &[i]).0;
+        out.phi_tilde[i] = out.moment(1, &[i]).0;
+        for j in 0..n {
+            out.m_qq[i][j] = out.moment(0, &[i.min(j), i.max(j)]).0;
+        }
+    }
     if cholesky(&planar_mass_matrix(&out)).is_none() {
         d.push(
             field.span,

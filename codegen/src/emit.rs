@@ -147,6 +147,21 @@ fn usize_lit(n: usize) -> Literal {
     Literal::usize_unsuffixed(n)
 }
 
+/// The type in expression position (`SMatrix::<f64, 3, 3>`).
+fn shape_path(shape: Shape) -> TokenStream {
+    match shape {
+        Shape::Vector(n) => {
+            let n = usize_lit(n);
+            quote!(SVector::<f64, #n>)
+        }
+        Shape::Matrix(r, c) => {
+            let (r, c) = (usize_lit(r), usize_lit(c));
+            quote!(SMatrix::<f64, #r, #c>)
+        }
+        _ => quote!(f64),
+    }
+}
+
 fn shape_type(shape: Shape) -> TokenStream {
     match shape {
         Shape::Scalar => quote!(f64),
@@ -322,8 +337,14 @@ impl<'a> FnEmitter<'a> {
         let mut const_outputs: Vec<bool> = Vec::new();
         let mut roots = Vec::new();
         for o in &self.spec.outputs {
+            // State-free: only numbers, named body constants and arithmetic (no calls), so
+            // the whole output can be a `const` item evaluated by the compiler.
             let all_numeric = matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_))
-                && o.entries.iter().all(|&e| a.as_const(e).is_some());
+                && a.reachable(&o.entries).iter().all(|&id| match a.node(id) {
+                    Node::Call(..) => false,
+                    Node::Sym(s) => self.const_paths.contains_key(s),
+                    _ => true,
+                });
             const_outputs.push(all_numeric);
             if !all_numeric {
                 roots.extend(o.entries.iter().copied().filter(|&e| !a.is_zero(e)));
@@ -435,21 +456,21 @@ impl<'a> FnEmitter<'a> {
                         for c in 0..cols {
                             let mut col = Vec::new();
                             for r in 0..rows {
-                                let v = a.as_const(o.entries[r * cols + c]).unwrap_or(0.0);
-                                col.push(float_lit(v).map_err(|value| EmitError::NonFinite {
-                                    function: self.spec.name.clone(),
-                                    value,
-                                })?);
+                                let saved = std::mem::take(&mut self.names);
+                                let e = self.expr(o.entries[r * cols + c], 0);
+                                self.names = saved;
+                                col.push(e?);
                             }
                             columns.push(quote!([#(#col),*]));
                         }
+                        let tpath = shape_path(o.shape);
                         let cdoc = format!(
                             "The constant `{}` output of [`{}`].",
                             o.name, self.spec.name
                         );
                         items.push(quote! {
                             #[doc = #cdoc]
-                            pub const #cname: #ty = #ty::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
+                            pub const #cname: #ty = #tpath::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
                         });
                         body.push(quote!(*#on = #cname;));
                         continue;

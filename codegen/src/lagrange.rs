@@ -126,12 +126,11 @@ struct Consts<'b> {
     by_key: BTreeMap<(String, Vec<usize>), Id>,
 }
 
-/// Relative size below which an integral is a structural zero (cancellation to round-off).
-const STRUCTURAL_ZERO: f64 = 1e-12;
-
 impl<'b> Consts<'b> {
-    fn get(&mut self, a: &mut Arena, table: &str, index: &[usize], value: f64, scale: f64) -> Id {
-        if value.abs() <= STRUCTURAL_ZERO * scale.abs() || value == 0.0 {
+    /// A named constant, or the number 0 for a structural zero (the body integrals return
+    /// those as exact zeros, see `BodyIntegrals::moment`).
+    fn get(&mut self, a: &mut Arena, table: &str, index: &[usize], value: f64) -> Id {
+        if value == 0.0 {
             return a.zero();
         }
         let key = (table.to_string(), index.to_vec());
@@ -144,7 +143,12 @@ impl<'b> Consts<'b> {
             name.push_str(&i.to_string());
         }
         let sym = a.symbol(&name);
-        self.list.push(BodyConst { sym, value, table: table.to_string(), index: index.to_vec() });
+        self.list.push(BodyConst {
+            sym,
+            value,
+            table: table.to_string(),
+            index: index.to_vec(),
+        });
         let id = a.sym(sym);
         self.by_key.insert(key, id);
         id
@@ -152,24 +156,24 @@ impl<'b> Consts<'b> {
 
     /// `∫ X^k Π φ_modes dm` as a named constant (THEORY S1 names where there is one).
     fn moment(&mut self, a: &mut Arena, k: u32, modes: &[usize]) -> Id {
-        let (v, scale) = self.body.moment(k, modes);
+        let (v, _) = self.body.moment(k, modes);
         let mut ms = modes.to_vec();
         ms.sort_unstable();
         match (k, ms.as_slice()) {
-            (0, []) => self.get(a, "M_TOTAL", &[], v, scale),
-            (1, []) => self.get(a, "S_O", &[], v, scale),
+            (0, []) => self.get(a, "M_TOTAL", &[], v),
+            (1, []) => self.get(a, "S_O", &[], v),
             // The hub's rotary inertia rotates with the frame: it adds to ∫X²dm wherever that
             // appears (only beside ω² in T and ω in H), see the module notes.
             (2, []) => {
                 let hub = self.body.hub_inertia;
-                self.get(a, "I_O", &[], v + hub, scale + hub)
+                self.get(a, "I_O", &[], v + hub)
             }
-            (0, [i]) => self.get(a, "PHI_BAR", &[*i], v, scale),
-            (1, [i]) => self.get(a, "PHI_TILDE", &[*i], v, scale),
-            (0, [i, j]) => self.get(a, "M_QQ", &[*i, *j], v, scale),
+            (0, [i]) => self.get(a, "PHI_BAR", &[*i], v),
+            (1, [i]) => self.get(a, "PHI_TILDE", &[*i], v),
+            (0, [i, j]) => self.get(a, "M_QQ", &[*i, *j], v),
             _ => {
                 let table = format!("MOMENT_X{k}");
-                self.get(a, &table, &ms, v, scale)
+                self.get(a, &table, &ms, v)
             }
         }
     }
@@ -230,16 +234,29 @@ fn jacobian(a: &mut Arena, rows: &[Id], vars: &[Sym]) -> Vec<Id> {
 }
 
 /// Derives every equation of a planar body from its integrals.
-pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Result<PlanarModel, String> {
+pub fn derive_planar(
+    body: &BodyIntegrals,
+    load_names_in_order: &[String],
+) -> Result<PlanarModel, String> {
     let n = body.n_modes;
     let mut a = Arena::new();
-    let mut c = Consts { body, list: Vec::new(), by_key: BTreeMap::new() };
-    let pts = PointSyms { x: a.symbol("X"), phi: (0..n).map(|i| a.symbol(&format!("phi_{i}"))).collect() };
+    let mut c = Consts {
+        body,
+        list: Vec::new(),
+        by_key: BTreeMap::new(),
+    };
+    let pts = PointSyms {
+        x: a.symbol("X"),
+        phi: (0..n).map(|i| a.symbol(&format!("phi_{i}"))).collect(),
+    };
     let xp = a.sym(pts.x);
     let phis = ids(&mut a, &pts.phi);
 
     // Loads: one magnitude symbol each.
-    let load_syms: Vec<Sym> = load_names_in_order.iter().map(|l| a.symbol(&format!("u_{l}"))).collect();
+    let load_syms: Vec<Sym> = load_names_in_order
+        .iter()
+        .map(|l| a.symbol(&format!("u_{l}")))
+        .collect();
 
     // ---------------- quasi-coordinate form (body-frame velocities)
     let qy = syms(&mut a, &names(&["rx", "ry", "theta"], "q", n));
@@ -268,9 +285,8 @@ pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Re
         let mut terms = Vec::new();
         for i in 0..n {
             for j in 0..n {
-                let scale = (body.k[i][i].abs() * body.k[j][j].abs()).sqrt();
                 let (lo, hi) = (i.min(j), i.max(j));
-                let kij = c.get(&mut a, "K", &[lo, hi], body.k[i][j], scale);
+                let kij = c.get(&mut a, "K", &[lo, hi], body.k[i][j]);
                 let t = a.mul(&[kij, q[i], q[j]]);
                 terms.push(t);
             }
@@ -287,14 +303,24 @@ pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Re
         match &lp.kind {
             LoadPointKind::Torque(axis) => {
                 if *axis != Axis::Z {
-                    return Err(format!("load `{}`: planar bodies take torques about z only", lp.name));
+                    return Err(format!(
+                        "load `{}`: planar bodies take torques about z only",
+                        lp.name
+                    ));
                 }
                 gen_quasi[2] = a.add2(gen_quasi[2], u);
             }
-            LoadPointKind::Force { dir, x: xs, phi, .. } => {
+            LoadPointKind::Force {
+                dir, x: xs, phi, ..
+            } => {
                 let mut phi_p = Vec::with_capacity(n);
                 for (i, &v) in phi.iter().enumerate() {
-                    phi_p.push(c.get(&mut a, &format!("PHI_AT_{}", lp.name.to_uppercase()), &[i], v, 1.0));
+                    phi_p.push(c.get(
+                        &mut a,
+                        &format!("PHI_AT_{}", lp.name.to_uppercase()),
+                        &[i],
+                        v,
+                    ));
                 }
                 let xs_c = a.num(*xs);
                 let wp_pt = dot(&mut a, &phi_p, q);
@@ -339,7 +365,10 @@ pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Re
         r
     };
     let mom: Vec<Id> = qx.iter().map(|&s| a.diff(t_quasi, s)).collect();
-    let dmom: Vec<Id> = mom.iter().map(|&m| a.time_derivative(m, &quasi_rates)).collect();
+    let dmom: Vec<Id> = mom
+        .iter()
+        .map(|&m| a.time_derivative(m, &quasi_rates))
+        .collect();
     let mut quasi_rows = Vec::with_capacity(3 + n);
     {
         let (px, py) = (mom[0], mom[1]);
@@ -406,10 +435,17 @@ pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Re
         let u = a.sym(load_syms[k]);
         match &lp.kind {
             LoadPointKind::Torque(_) => gen_in[2] = a.add2(gen_in[2], u),
-            LoadPointKind::Force { dir, x: xs, phi, .. } => {
+            LoadPointKind::Force {
+                dir, x: xs, phi, ..
+            } => {
                 let mut phi_p = Vec::with_capacity(n);
                 for (i, &v) in phi.iter().enumerate() {
-                    phi_p.push(c.get(&mut a, &format!("PHI_AT_{}", lp.name.to_uppercase()), &[i], v, 1.0));
+                    phi_p.push(c.get(
+                        &mut a,
+                        &format!("PHI_AT_{}", lp.name.to_uppercase()),
+                        &[i],
+                        v,
+                    ));
                 }
                 let xs_c = a.num(*xs);
                 let wpt = dot(&mut a, &phi_p, q);
@@ -463,8 +499,16 @@ pub fn derive_planar(body: &BodyIntegrals, load_names_in_order: &[String]) -> Re
     }
     let in_kin = gdot.clone();
 
-    let quasi_syms = StateSyms { y: qy.clone(), x: qx.clone(), xd: qxd.clone() };
-    let in_syms = StateSyms { y: gy.clone(), x: gx.clone(), xd: gxd.clone() };
+    let quasi_syms = StateSyms {
+        y: qy.clone(),
+        x: qx.clone(),
+        xd: qxd.clone(),
+    };
+    let in_syms = StateSyms {
+        y: gy.clone(),
+        x: gx.clone(),
+        xd: gxd.clone(),
+    };
     let quasi = build_form(&mut a, quasi_syms, quasi_rows, quasi_kin, t_quasi);
     let inertial = build_form(&mut a, in_syms, in_rows, in_kin, t_inertial);
 
@@ -541,8 +585,16 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
             })
             .collect()
     };
-    let z = StateSyms { y: sfx(a, &s.y[..3], "0"), x: sfx(a, &s.x[..3], "0"), xd: sfx(a, &s.xd[..3], "0") };
-    let f = StateSyms { y: sfx(a, &s.y, "1"), x: sfx(a, &s.x, "1"), xd: sfx(a, &s.xd, "1") };
+    let z = StateSyms {
+        y: sfx(a, &s.y[..3], "0"),
+        x: sfx(a, &s.x[..3], "0"),
+        xd: sfx(a, &s.xd[..3], "0"),
+    };
+    let f = StateSyms {
+        y: sfx(a, &s.y, "1"),
+        x: sfx(a, &s.x, "1"),
+        xd: sfx(a, &s.xd, "1"),
+    };
 
     // Expansion point: rigid states at their zero-order values, elastic ones at zero.
     let mut base = BTreeMap::new();
@@ -575,7 +627,10 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
     let zkin: Vec<Id> = a.subs_all(&kin[..3], &base);
 
     // First order: D E(z0)[z1] (THEORY 4.7, rule 1).
-    let residual: Vec<Id> = rows.iter().map(|&r| a.linearize(r, &base, &dir).1).collect();
+    let residual: Vec<Id> = rows
+        .iter()
+        .map(|&r| a.linearize(r, &base, &dir).1)
+        .collect();
     let fmass = jacobian(a, &residual, &f.xd);
     let fdamp = jacobian(a, &residual, &f.x);
     let fstiff = jacobian(a, &residual, &f.y);
@@ -590,7 +645,13 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
         forcing,
         kinematics: kin,
         kinetic_energy: t,
-        zero: ZeroOrder { syms: z, mass: zmass, forcing: zforcing, elastic_load, kinematics: zkin },
+        zero: ZeroOrder {
+            syms: z,
+            mass: zmass,
+            forcing: zforcing,
+            elastic_load,
+            kinematics: zkin,
+        },
         first: FirstOrder {
             syms: f,
             mass: fmass,

@@ -6,13 +6,17 @@
 //! the generated model's run time: everything here runs at build time.
 
 pub mod body;
+mod builder;
 pub mod dsl;
 pub mod emit;
 pub mod error;
 pub mod expr;
+pub mod generate;
 pub mod lagrange;
 pub mod modes;
 pub mod quadrature;
 #[doc(hidden)]
 pub mod samples;
 pub mod spec;
+
+pub use builder::{BuildError, Builder, Generated, generate_source, module_name};

@@ -1,0 +1,338 @@
+//! From a derived planar model to one generated Rust module: constants, then the quasi-coordinate
+//! functions the runtime integrates, then the inertial-coordinate functions the paper's
+//! equations (17)–(23) are checked against.
+
+use crate::body::BodyIntegrals;
+use crate::emit::{Arg, EmitError, FnSpec, OpCount, Output, RustModule, Shape};
+use crate::expr::{Id, Sym};
+use crate::lagrange::{Form, PlanarModel};
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+use std::collections::BTreeMap;
+
+/// Generated source plus what it costs.
+#[derive(Clone, Debug)]
+pub struct GeneratedModule {
+    pub code: String,
+    /// Operation count per emitted function, in emission order.
+    pub ops: Vec<(String, OpCount)>,
+    pub total: OpCount,
+}
+
+fn vec_arg(name: &str, syms: &[Sym]) -> Arg {
+    Arg {
+        name: name.into(),
+        shape: Shape::Vector(syms.len()),
+        syms: syms.iter().map(|&s| Some(s)).collect(),
+    }
+}
+
+fn lit(n: usize) -> Literal {
+    Literal::usize_unsuffixed(n)
+}
+
+struct Ctx<'m> {
+    model: &'m PlanarModel,
+    module: RustModule,
+    u: Arg,
+}
+
+impl Ctx<'_> {
+    fn f(
+        &mut self,
+        name: &str,
+        doc: &str,
+        args: Vec<Arg>,
+        outputs: Vec<Output>,
+    ) -> Result<(), EmitError> {
+        let spec = FnSpec {
+            name: name.into(),
+            doc: doc.into(),
+            args,
+            outputs,
+        };
+        self.module.function(&self.model.arena, &spec)?;
+        Ok(())
+    }
+
+    fn mat(name: &str, r: usize, c: usize, e: &[Id]) -> Output {
+        Output {
+            name: name.into(),
+            shape: Shape::Matrix(r, c),
+            entries: e.to_vec(),
+        }
+    }
+
+    fn vecout(name: &str, e: &[Id]) -> Output {
+        Output {
+            name: name.into(),
+            shape: Shape::Vector(e.len()),
+            entries: e.to_vec(),
+        }
+    }
+
+    fn scalar(e: Id) -> Output {
+        Output {
+            name: "value".into(),
+            shape: Shape::Scalar,
+            entries: vec![e],
+        }
+    }
+
+    /// The full, zero-order and first-order functions of one form.
+    fn form(&mut self, form: &Form, prefix: &str, what: &str) -> Result<(), EmitError> {
+        let nq = self.model.nq();
+        let s = &form.syms;
+        let (y, x, z, f) = (
+            vec_arg("y", &s.y),
+            vec_arg("x", &s.x),
+            &form.zero.syms,
+            &form.first.syms,
+        );
+        let (y0, x0, xd0) = (
+            vec_arg("y0", &z.y),
+            vec_arg("x0", &z.x),
+            vec_arg("xd0", &z.xd),
+        );
+        let (y1, x1) = (vec_arg("y1", &f.y), vec_arg("x1", &f.x));
+        let u = self.u.clone();
+        let p = |n: &str| format!("{prefix}{n}");
+        self.f(
+            &p("full_mass"),
+            &format!("Full model ({what}): mass matrix `M(y) = ∂E/∂ẋ`, so that `M ẋ = f`."),
+            vec![y.clone()],
+            vec![Self::mat("m", nq, nq, &form.mass)],
+        )?;
+        self.f(
+            &p("full_forcing"),
+            &format!("Full model ({what}): `f(y, x, u) = −E(y, x, ẋ = 0, u)`: loads minus velocity terms."),
+            vec![y.clone(), x.clone(), u.clone()],
+            vec![Self::vecout("f", &form.forcing)],
+        )?;
+        self.f(
+            &p("full_kinematics"),
+            &format!("Full model ({what}): `ẏ = S(y) x`."),
+            vec![y.clone(), x.clone()],
+            vec![Self::vecout("ydot", &form.kinematics)],
+        )?;
+        self.f(
+            &p("zero_mass"),
+            &format!("Zero order ({what}, eq. 15 / S4): rigid mass matrix `M0`."),
+            vec![y0.clone()],
+            vec![Self::mat("m", 3, 3, &form.zero.mass)],
+        )?;
+        self.f(
+            &p("zero_forcing"),
+            &format!("Zero order ({what}): `f0(y0, x0, u)` with `M0 ẋ0 = f0`."),
+            vec![y0.clone(), x0.clone(), u.clone()],
+            vec![Self::vecout("f", &form.zero.forcing)],
+        )?;
+        self.f(
+            &p("zero_kinematics"),
+            &format!("Zero order ({what}): `ẏ0 = S(y0) x0`."),
+            vec![y0.clone(), x0.clone()],
+            vec![Self::vecout("ydot", &form.zero.kinematics)],
+        )?;
+        self.f(
+            &p("zero_elastic_load"),
+            &format!("Zero order ({what}): `d_q = Q0 − f_in`, the modal load of the rigid motion (THEORY P4)."),
+            vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()],
+            vec![Self::vecout("d", &form.zero.elastic_load)],
+        )?;
+        let first_args = vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()];
+        self.f(
+            &p("first_mass"),
+            &format!("First order ({what}, eq. 16): `∂E1/∂ẋ1` at the zero-order motion."),
+            vec![y0.clone()],
+            vec![Self::mat("m", nq, nq, &form.first.mass)],
+        )?;
+        self.f(
+            &p("first_damping"),
+            &format!("First order ({what}): velocity (gyroscopic and Coriolis) matrix `∂E1/∂x1`."),
+            first_args.clone(),
+            vec![Self::mat("d", nq, nq, &form.first.damping)],
+        )?;
+        self.f(
+            &p("first_stiffness"),
+            &format!(
+                "First order ({what}): stiffness `∂E1/∂y1`: elastic, centrifugal and load terms."
+            ),
+            first_args.clone(),
+            vec![Self::mat("k", nq, nq, &form.first.stiffness)],
+        )?;
+        self.f(
+            &p("first_forcing"),
+            &format!("First order ({what}): forcing `d` (rigid rows zero; elastic rows `d_q`)."),
+            first_args,
+            vec![Self::vecout("f", &form.first.forcing)],
+        )?;
+        self.f(
+            &p("first_kinematics"),
+            &format!("First order ({what}): `ẏ1`, the linearised kinematics (THEORY P11)."),
+            vec![y0, x0, y1, x1],
+            vec![Self::vecout("ydot", &form.first.kinematics)],
+        )?;
+        Ok(())
+    }
+}
+
+/// The constant tables the equations name (full data, also for users of the model).
+fn constants(m: &mut RustModule, body: &BodyIntegrals) -> Result<(), EmitError> {
+    m.const_scalar("M_TOTAL", body.m, "Mass `m = ∫dm`, kg.")?;
+    m.const_scalar(
+        "S_O",
+        body.s_o,
+        "First moment `S_o = ∫X dm` about the origin, kg m.",
+    )?;
+    m.const_scalar(
+        "I_O",
+        body.i_o,
+        "Moment of inertia `I_o = ∫X² dm` (+ hub) about the origin, kg m².",
+    )?;
+    m.const_array("PHI_BAR", &body.phi_bar, "`Φ̄ = ∫φ dm` (1×n).")?;
+    m.const_array("PHI_TILDE", &body.phi_tilde, "`Φ̃ = ∫Xφ dm` (1×n).")?;
+    m.const_table("M_QQ", &body.m_qq, "Modal mass `M = ∫φᵀφ dm` (n×n).")?;
+    m.const_table("K", &body.k, "Stiffness `K` from the strain energy (n×n).")?;
+    m.const_scalar(
+        "TIP_X",
+        body.tip.0,
+        "Body-frame station X of the line's end, m.",
+    )?;
+    m.const_array(
+        "PHI_TIP",
+        &body.tip.1,
+        "Mode values at the line's end: tip deflection = `PHI_TIP · q`.",
+    )?;
+    for lp in &body.loads {
+        if let crate::body::LoadPointKind::Force { phi, x, .. } = &lp.kind {
+            let up = lp.name.to_uppercase();
+            m.const_array(
+                &format!("PHI_AT_{up}"),
+                phi,
+                &format!("Mode values at the point of load `{}`.", lp.name),
+            )?;
+            m.const_scalar(
+                &format!("X_{up}"),
+                *x,
+                &format!("Body-frame station X of load `{}`, m.", lp.name),
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Emits the module of a derived planar body.
+pub fn emit_planar(
+    model: &PlanarModel,
+    body: &BodyIntegrals,
+    header: &[String],
+) -> Result<GeneratedModule, EmitError> {
+    let mut module = RustModule::new(header);
+    let n = model.n_modes;
+    let nq = model.nq();
+    let nl = model.load_names.len();
+    let name = &model.name;
+    let load_names = &model.load_names;
+    let (nl_l, n_l, nq_l) = (lit(nl), lit(n), lit(nq));
+    module.item(quote! {
+        /// The body's name as declared.
+        pub const NAME: &str = #name;
+        /// Number of elastic coordinates.
+        pub const N_MODES: usize = #n_l;
+        /// Number of generalised coordinates (3 rigid + elastic).
+        pub const NQ: usize = #nq_l;
+        /// Declared loads, in the order of the `u` slices.
+        pub const LOAD_NAMES: [&str; #nl_l] = [#(#load_names),*];
+    });
+    constants(&mut module, body)?;
+    // Bind each constant symbol to its table entry.
+    let standard = ["M_TOTAL", "S_O", "I_O", "PHI_BAR", "PHI_TILDE", "M_QQ", "K"];
+    let mut extra: BTreeMap<String, f64> = BTreeMap::new();
+    for bc in &model.consts {
+        let table = &bc.table;
+        let is_load_table = table.starts_with("PHI_AT_");
+        let path: TokenStream = if standard.contains(&table.as_str()) || is_load_table {
+            let t = format_ident!("{}", table);
+            let idx: Vec<Literal> = bc.index.iter().map(|&i| lit(i)).collect();
+            quote!(#t #([#idx])*)
+        } else {
+            let sname = model.arena.sym_name(bc.sym).to_string();
+            extra.insert(sname.clone(), bc.value);
+            let t = format_ident!("{}", sname);
+            quote!(#t)
+        };
+        module.bind_const(bc.sym, path);
+    }
+    for (k, v) in &extra {
+        module.const_scalar(k, *v, "A further inertia integral of the body.")?;
+    }
+
+    let u = Arg {
+        name: "u".into(),
+        shape: Shape::Slice(nl),
+        syms: model.load_syms.iter().map(|&s| Some(s)).collect(),
+    };
+    let mut cx = Ctx { model, module, u };
+    cx.form(
+        &model.quasi,
+        "",
+        "quasi-coordinates: y = (Rx, Ry, θ, q), x = (Vx, Vy, ω, p)",
+    )?;
+    cx.form(
+        &model.inertial,
+        "inertial_",
+        "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
+    )?;
+
+    // Energies and momenta (quasi-coordinates).
+    let q = &model.quasi;
+    let (y, x) = (vec_arg("y", &q.syms.y), vec_arg("x", &q.syms.x));
+    let (z, f) = (&q.zero.syms, &q.first.syms);
+    let pert_args = vec![
+        vec_arg("y0", &z.y),
+        vec_arg("x0", &z.x),
+        vec_arg("y1", &f.y),
+        vec_arg("x1", &f.x),
+    ];
+    cx.f(
+        "kinetic_energy",
+        "Kinetic energy `T = ½ xᵀ M(q) x`, J.",
+        vec![y.clone(), x.clone()],
+        vec![Ctx::scalar(q.kinetic_energy)],
+    )?;
+    cx.f(
+        "potential_energy",
+        "Strain energy `V = ½ qᵀ K q`, J.",
+        vec![y.clone()],
+        vec![Ctx::scalar(model.potential)],
+    )?;
+    for (k, label) in ["0", "1", "2"].iter().enumerate() {
+        cx.f(
+            &format!("kinetic_energy_{label}"),
+            &format!(
+                "`T{label}`: the ε^{label} part of `T(z0 + ε z1)` with `q0 = p0 = 0` (THEORY 4.2)."
+            ),
+            pert_args.clone(),
+            vec![Ctx::scalar(model.energies.t[k])],
+        )?;
+        cx.f(
+            &format!("potential_energy_{label}"),
+            &format!("`V{label}`: the ε^{label} part of `V(z0 + ε z1)`."),
+            pert_args.clone(),
+            vec![Ctx::scalar(model.energies.v[k])],
+        )?;
+    }
+    cx.f(
+        "momentum",
+        "Inertial linear momentum (X, Y), N s, and angular momentum about O (z), N m s.",
+        vec![y.clone(), x],
+        vec![Ctx::vecout("out", &model.momentum)],
+    )?;
+    let module = cx.module;
+    let code = module.render()?;
+    Ok(GeneratedModule {
+        code,
+        ops: module.op_counts().to_vec(),
+        total: module.total_ops(),
+    })
+}
