@@ -1,1 +1,36 @@
 //! quasiflex-runtime: what generated models run on.
+//!
+//! Owns
+//! * the model traits that generated code implements ([`model`]): the full nonlinear model in
+//!   quasi-coordinates, the zero-order (rigid) model, the first-order (linear time-varying) model
+//!   and the reconstruction of the total motion (THEORY 3.4, 4.4–4.6);
+//! * integrators ([`ode`]): fixed-step RK4 and adaptive Dormand–Prince 5(4) with dense output;
+//! * adapters that turn models into ODEs, including the perturbation driver that advances zero
+//!   and first order together as one system (THEORY 4.10) ([`driver`]);
+//! * load profiles ([`loads`]), monitors of conservation and validity ([`monitor`], THEORY 6.2, 7)
+//!   and the scene file types ([`scene`]).
+//!
+//! Must not touch: any particular body (bodies reach the runtime only through the traits) or the
+//! symbolic engine (`quasiflex-codegen`); generated code depends on this crate, never the reverse.
+
+// `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod driver;
+pub mod linalg;
+pub mod loads;
+pub mod model;
+pub mod monitor;
+pub mod ode;
+pub mod scene;
+
+pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
+pub use linalg::Factorization;
+pub use loads::{LoadProfile, LoadSet, Loads, NoLoads};
+pub use model::{
+    FirstOrderModel, FullModel, Momentum, OperatingPoint, Reconstruct, ValiditySample,
+    ZeroOrderModel,
+};
+pub use monitor::{ConservationMonitor, Drift, ValidityMonitor, ValidityThresholds, Violation};
+pub use ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Rk4, Stats};
+pub use scene::{Scene, SceneError};

@@ -1,0 +1,402 @@
+//! Adapters that turn models into [`OdeSystem`]s: the full model, the rigid (zero-order) model
+//! alone, and the perturbation driver that advances zero and first order together
+//! (THEORY 4.10).
+//!
+//! Stable Rust cannot write `{NY + NX}` in a type, so the state size `N` is a separate const
+//! parameter; a compile-time assertion in each constructor rejects a wrong `N`.
+
+use crate::linalg::Factorization;
+use crate::loads::Loads;
+use crate::model::{FirstOrderModel, FullModel, OperatingPoint, ZeroOrderModel};
+use crate::ode::{OdeSystem, RhsError};
+use nalgebra::{SMatrix, SVector};
+
+/// A driver could not be built.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DriverError {
+    /// A constant mass matrix (`M0r` or `M̂0`) is singular.
+    #[error("constant mass matrix {which} is singular (check the body's admissible functions)")]
+    SingularMassMatrix {
+        /// Which matrix.
+        which: &'static str,
+    },
+    /// The load set does not match the model.
+    #[error("the model takes {expected} loads, the load set has {got}")]
+    LoadCount {
+        /// Loads the model declares.
+        expected: usize,
+        /// Loads given.
+        got: usize,
+    },
+}
+
+fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(RhsError::NonFinite { what })
+    }
+}
+
+fn check_loads<L: Loads>(loads: &L, expected: Option<usize>) -> Result<Vec<f64>, DriverError> {
+    if let Some(expected) = expected
+        && loads.len() != expected
+    {
+        return Err(DriverError::LoadCount {
+            expected,
+            got: loads.len(),
+        });
+    }
+    Ok(vec![0.0; loads.len()])
+}
+
+/// The full model as an ODE with state `z = [y; x]`, `N = NY + NX`:
+/// `ẏ = S(y) x`, `ẋ = M(y)⁻¹ f(y, x, u(t))`, with `M(y)` factorised (Cholesky, else LU) at every
+/// evaluation, never inverted.
+pub struct FullOde<M, L, const NY: usize, const NX: usize, const N: usize> {
+    /// The model.
+    pub model: M,
+    /// The load profiles.
+    pub loads: L,
+    u: Vec<f64>,
+    factorizations: usize,
+}
+
+impl<M, L, const NY: usize, const NX: usize, const N: usize> FullOde<M, L, NY, NX, N>
+where
+    M: FullModel<NY, NX>,
+    L: Loads,
+{
+    const SIZE_OK: () = assert!(N == NY + NX, "FullOde: N must equal NY + NX");
+
+    /// Wrap `model` with its loads. `n_loads`, if given, is the number of loads the model
+    /// declares and is checked against `loads`.
+    pub fn new(model: M, loads: L, n_loads: Option<usize>) -> Result<Self, DriverError> {
+        let () = Self::SIZE_OK;
+        let u = check_loads(&loads, n_loads)?;
+        Ok(Self {
+            model,
+            loads,
+            u,
+            factorizations: 0,
+        })
+    }
+
+    /// `z = [y; x]`.
+    pub fn state(y: &SVector<f64, NY>, x: &SVector<f64, NX>) -> SVector<f64, N> {
+        let mut z = SVector::<f64, N>::zeros();
+        z.fixed_rows_mut::<NY>(0).copy_from(y);
+        z.fixed_rows_mut::<NX>(NY).copy_from(x);
+        z
+    }
+
+    /// `(y, x)` from `z`.
+    pub fn parts(z: &SVector<f64, N>) -> (SVector<f64, NY>, SVector<f64, NX>) {
+        (
+            z.fixed_rows::<NY>(0).into_owned(),
+            z.fixed_rows::<NX>(NY).into_owned(),
+        )
+    }
+
+    /// Energy of the model at `z`.
+    pub fn energy(&self, z: &SVector<f64, N>) -> f64 {
+        let (y, x) = Self::parts(z);
+        self.model.energy(&y, &x)
+    }
+
+    /// Momentum of the model at `z`.
+    pub fn momentum(&self, z: &SVector<f64, N>) -> crate::Momentum {
+        let (y, x) = Self::parts(z);
+        self.model.momentum(&y, &x)
+    }
+}
+
+impl<M, L, const NY: usize, const NX: usize, const N: usize> OdeSystem<N>
+    for FullOde<M, L, NY, NX, N>
+where
+    M: FullModel<NY, NX>,
+    L: Loads,
+{
+    fn rhs(
+        &mut self,
+        t: f64,
+        z: &SVector<f64, N>,
+        dz: &mut SVector<f64, N>,
+    ) -> Result<(), RhsError> {
+        let (y, x) = Self::parts(z);
+        self.loads.eval_into(t, &mut self.u);
+        let mut ydot = SVector::<f64, NY>::zeros();
+        self.model.kinematics(&y, &x, &mut ydot);
+        let mut m = SMatrix::<f64, NX, NX>::zeros();
+        self.model.mass_matrix(&y, &mut m);
+        let mut f = SVector::<f64, NX>::zeros();
+        self.model.forcing(&y, &x, &self.u, &mut f);
+        self.factorizations += 1;
+        let fac = Factorization::new(m).ok_or(RhsError::SingularMassMatrix)?;
+        if !fac.solve_mut(&mut f) {
+            return Err(RhsError::SingularMassMatrix);
+        }
+        check_finite(&ydot, "ẏ")?;
+        check_finite(&f, "ẋ")?;
+        dz.fixed_rows_mut::<NY>(0).copy_from(&ydot);
+        dz.fixed_rows_mut::<NX>(NY).copy_from(&f);
+        Ok(())
+    }
+
+    fn factorizations(&self) -> usize {
+        self.factorizations
+    }
+}
+
+/// The rigid (zero-order) model alone, state `[y0; x0]`, `N = NY0 + NX0`. `M0r` is
+/// factorised once, at construction.
+pub struct RigidOde<Z, L, const NY0: usize, const NX0: usize, const N: usize> {
+    /// The model.
+    pub zero: Z,
+    /// The load profiles.
+    pub loads: L,
+    m0: Factorization<NX0>,
+    u: Vec<f64>,
+}
+
+impl<Z, L, const NY0: usize, const NX0: usize, const N: usize> RigidOde<Z, L, NY0, NX0, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    L: Loads,
+{
+    const SIZE_OK: () = assert!(N == NY0 + NX0, "RigidOde: N must equal NY0 + NX0");
+
+    /// Wrap `zero`, factorising `M0r`. `n_loads` as in [`FullOde::new`].
+    pub fn new(zero: Z, loads: L, n_loads: Option<usize>) -> Result<Self, DriverError> {
+        let () = Self::SIZE_OK;
+        let u = check_loads(&loads, n_loads)?;
+        let mut m = SMatrix::zeros();
+        zero.mass_matrix(&mut m);
+        let m0 = Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M0r" })?;
+        Ok(Self { zero, loads, m0, u })
+    }
+
+    /// `z = [y0; x0]`.
+    pub fn state(y0: &SVector<f64, NY0>, x0: &SVector<f64, NX0>) -> SVector<f64, N> {
+        let mut z = SVector::<f64, N>::zeros();
+        z.fixed_rows_mut::<NY0>(0).copy_from(y0);
+        z.fixed_rows_mut::<NX0>(NY0).copy_from(x0);
+        z
+    }
+
+    /// `(y0, x0)` from `z`.
+    pub fn parts(z: &SVector<f64, N>) -> (SVector<f64, NY0>, SVector<f64, NX0>) {
+        (
+            z.fixed_rows::<NY0>(0).into_owned(),
+            z.fixed_rows::<NX0>(NY0).into_owned(),
+        )
+    }
+}
+
+impl<Z, L, const NY0: usize, const NX0: usize, const N: usize> OdeSystem<N>
+    for RigidOde<Z, L, NY0, NX0, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    L: Loads,
+{
+    fn rhs(
+        &mut self,
+        t: f64,
+        z: &SVector<f64, N>,
+        dz: &mut SVector<f64, N>,
+    ) -> Result<(), RhsError> {
+        let (y0, x0) = Self::parts(z);
+        self.loads.eval_into(t, &mut self.u);
+        let mut ydot = SVector::<f64, NY0>::zeros();
+        self.zero.kinematics(&y0, &x0, &mut ydot);
+        let mut f = SVector::<f64, NX0>::zeros();
+        self.zero.forcing(&y0, &x0, &self.u, &mut f);
+        if !self.m0.solve_mut(&mut f) {
+            return Err(RhsError::SingularMassMatrix);
+        }
+        check_finite(&ydot, "ẏ0")?;
+        check_finite(&f, "ẋ0")?;
+        dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot);
+        dz.fixed_rows_mut::<NX0>(NY0).copy_from(&f);
+        Ok(())
+    }
+
+    fn factorizations(&self) -> usize {
+        1
+    }
+}
+
+/// The perturbation driver (THEORY 4.10): zero and first order as one ODE with state
+/// `z = [y0; x0; y1; x1]`, `N = NY0 + NX0 + NY1 + NX1`. Each evaluation
+/// 1. solves the zero order `M0r ẋ0 = f0(y0, x0, u)` and its kinematics,
+/// 2. evaluates the first-order coefficients at `(y0, x0, ẋ0, u)` and solves
+///    `M̂0 ẋ1 = d − D x1 − K̂ y1` (P7), plus the kinematics (P11).
+///
+/// `M0r` and `M̂0` are constant in quasi-coordinates and factorised once, at construction.
+pub struct PerturbationOde<
+    Z,
+    F,
+    L,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const N: usize,
+> {
+    /// Zero-order model.
+    pub zero: Z,
+    /// First-order model.
+    pub first: F,
+    /// The load profiles.
+    pub loads: L,
+    m0r: Factorization<NX0>,
+    m0hat: Factorization<NX1>,
+    u: Vec<f64>,
+}
+
+/// The four parts of a perturbation state.
+pub type PerturbationParts<const NY0: usize, const NX0: usize, const NY1: usize, const NX1: usize> = (
+    SVector<f64, NY0>,
+    SVector<f64, NX0>,
+    SVector<f64, NY1>,
+    SVector<f64, NX1>,
+);
+
+impl<
+    Z,
+    F,
+    L,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const N: usize,
+> PerturbationOde<Z, F, L, NY0, NX0, NY1, NX1, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    F: FirstOrderModel<NY0, NX0, NY1, NX1>,
+    L: Loads,
+{
+    const SIZE_OK: () = assert!(
+        N == NY0 + NX0 + NY1 + NX1,
+        "PerturbationOde: N must equal NY0 + NX0 + NY1 + NX1"
+    );
+
+    /// Build the driver, factorising `M0r` and `M̂0` once. `n_loads` as in [`FullOde::new`].
+    pub fn new(zero: Z, first: F, loads: L, n_loads: Option<usize>) -> Result<Self, DriverError> {
+        let () = Self::SIZE_OK;
+        let u = check_loads(&loads, n_loads)?;
+        let mut m = SMatrix::zeros();
+        zero.mass_matrix(&mut m);
+        let m0r = Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M0r" })?;
+        let mut m = SMatrix::zeros();
+        first.mass_matrix(&mut m);
+        let m0hat =
+            Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M̂0" })?;
+        Ok(Self {
+            zero,
+            first,
+            loads,
+            m0r,
+            m0hat,
+            u,
+        })
+    }
+
+    /// `z = [y0; x0; y1; x1]`.
+    pub fn state(
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+        y1: &SVector<f64, NY1>,
+        x1: &SVector<f64, NX1>,
+    ) -> SVector<f64, N> {
+        let mut z = SVector::<f64, N>::zeros();
+        z.fixed_rows_mut::<NY0>(0).copy_from(y0);
+        z.fixed_rows_mut::<NX0>(NY0).copy_from(x0);
+        z.fixed_rows_mut::<NY1>(NY0 + NX0).copy_from(y1);
+        z.fixed_rows_mut::<NX1>(NY0 + NX0 + NY1).copy_from(x1);
+        z
+    }
+
+    /// `(y0, x0, y1, x1)` from `z`.
+    pub fn parts(z: &SVector<f64, N>) -> PerturbationParts<NY0, NX0, NY1, NX1> {
+        (
+            z.fixed_rows::<NY0>(0).into_owned(),
+            z.fixed_rows::<NX0>(NY0).into_owned(),
+            z.fixed_rows::<NY1>(NY0 + NX0).into_owned(),
+            z.fixed_rows::<NX1>(NY0 + NX0 + NY1).into_owned(),
+        )
+    }
+}
+
+impl<
+    Z,
+    F,
+    L,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const N: usize,
+> OdeSystem<N> for PerturbationOde<Z, F, L, NY0, NX0, NY1, NX1, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    F: FirstOrderModel<NY0, NX0, NY1, NX1>,
+    L: Loads,
+{
+    fn rhs(
+        &mut self,
+        t: f64,
+        z: &SVector<f64, N>,
+        dz: &mut SVector<f64, N>,
+    ) -> Result<(), RhsError> {
+        let (y0, x0, y1, x1) = Self::parts(z);
+        self.loads.eval_into(t, &mut self.u);
+
+        // Zero order first: the first-order coefficients need ẋ0.
+        let mut ydot0 = SVector::<f64, NY0>::zeros();
+        self.zero.kinematics(&y0, &x0, &mut ydot0);
+        let mut xdot0 = SVector::<f64, NX0>::zeros();
+        self.zero.forcing(&y0, &x0, &self.u, &mut xdot0);
+        if !self.m0r.solve_mut(&mut xdot0) {
+            return Err(RhsError::SingularMassMatrix);
+        }
+        check_finite(&ydot0, "ẏ0")?;
+        check_finite(&xdot0, "ẋ0")?;
+
+        let at = OperatingPoint {
+            t,
+            y0: &y0,
+            x0: &x0,
+            xdot0: &xdot0,
+            u: &self.u,
+        };
+        let mut d = SMatrix::<f64, NX1, NX1>::zeros();
+        self.first.damping(&at, &mut d);
+        let mut k = SMatrix::<f64, NX1, NY1>::zeros();
+        self.first.stiffness(&at, &mut k);
+        let mut xdot1 = SVector::<f64, NX1>::zeros();
+        self.first.forcing(&at, &mut xdot1);
+        xdot1 -= d * x1 + k * y1;
+        if !self.m0hat.solve_mut(&mut xdot1) {
+            return Err(RhsError::SingularMassMatrix);
+        }
+        let mut ydot1 = SVector::<f64, NY1>::zeros();
+        self.first.kinematics(&at, &y1, &x1, &mut ydot1);
+        check_finite(&ydot1, "ẏ1")?;
+        check_finite(&xdot1, "ẋ1")?;
+
+        dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot0);
+        dz.fixed_rows_mut::<NX0>(NY0).copy_from(&xdot0);
+        dz.fixed_rows_mut::<NY1>(NY0 + NX0).copy_from(&ydot1);
+        dz.fixed_rows_mut::<NX1>(NY0 + NX0 + NY1).copy_from(&xdot1);
+        Ok(())
+    }
+
+    fn factorizations(&self) -> usize {
+        2
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,160 @@
+//! Factorisation of fixed-size mass matrices: Cholesky, falling back to LU.
+//!
+//! The LU is written here rather than taken from nalgebra because nalgebra's `LU` needs
+//! `Const<N>: DimMin<Const<N>>`, which a generic `const N: usize` cannot satisfy on stable.
+
+use nalgebra::{Cholesky, Const, SMatrix, SVector};
+
+/// Relative symmetry tolerance below which Cholesky is tried (`‖M − Mᵀ‖∞ ≤ tol ‖M‖∞`).
+/// Cholesky reads only the lower triangle, so an unsymmetric matrix must go to LU instead of
+/// being silently symmetrised.
+const SYMMETRY_TOL: f64 = 1e-12;
+
+/// LU pivots smaller than this times the largest pivot count as zero (singular matrix).
+const PIVOT_TOL: f64 = 1e-14;
+
+/// A factorised `N × N` matrix `A`, used to solve `A z = b` without forming `A⁻¹`.
+#[derive(Debug, Clone)]
+pub enum Factorization<const N: usize> {
+    /// `A = L Lᵀ`, for symmetric positive definite `A`.
+    Cholesky(Cholesky<f64, Const<N>>),
+    /// `P A = L U` with partial (row) pivoting, for any nonsingular `A`.
+    Lu(Lu<N>),
+}
+
+/// `P A = L U`: unit lower `L` and upper `U` packed in one matrix, `perm[i]` the original row
+/// of row `i`.
+#[derive(Debug, Clone)]
+pub struct Lu<const N: usize> {
+    lu: SMatrix<f64, N, N>,
+    perm: [usize; N],
+}
+
+impl<const N: usize> Lu<N> {
+    /// Gaussian elimination with partial pivoting; `None` if a pivot is below `PIVOT_TOL`
+    /// times the largest entry of `a`.
+    pub fn new(mut a: SMatrix<f64, N, N>) -> Option<Self> {
+        let scale = a.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        let mut perm = [0; N];
+        for (i, p) in perm.iter_mut().enumerate() {
+            *p = i;
+        }
+        for k in 0..N {
+            let (mut piv, mut best) = (k, a[(k, k)].abs());
+            for i in k + 1..N {
+                if a[(i, k)].abs() > best {
+                    piv = i;
+                    best = a[(i, k)].abs();
+                }
+            }
+            if !(best > PIVOT_TOL * scale) {
+                return None;
+            }
+            if piv != k {
+                a.swap_rows(piv, k);
+                perm.swap(piv, k);
+            }
+            let d = a[(k, k)];
+            for i in k + 1..N {
+                let l = a[(i, k)] / d;
+                a[(i, k)] = l;
+                for j in k + 1..N {
+                    a[(i, j)] -= l * a[(k, j)];
+                }
+            }
+        }
+        Some(Self { lu: a, perm })
+    }
+
+    /// Overwrite `b` with `A⁻¹ b`.
+    pub fn solve_mut(&self, b: &mut SVector<f64, N>) {
+        let mut z = SVector::<f64, N>::from_fn(|i, _| b[self.perm[i]]);
+        for i in 0..N {
+            for j in 0..i {
+                z[i] -= self.lu[(i, j)] * z[j];
+            }
+        }
+        for i in (0..N).rev() {
+            for j in i + 1..N {
+                z[i] -= self.lu[(i, j)] * z[j];
+            }
+            z[i] /= self.lu[(i, i)];
+        }
+        *b = z;
+    }
+}
+
+impl<const N: usize> Factorization<N> {
+    /// Cholesky if `a` is symmetric positive definite, else LU; `None` if `a` is singular
+    /// (to `PIVOT_TOL` relative to its largest pivot) or not finite.
+    pub fn new(a: SMatrix<f64, N, N>) -> Option<Self> {
+        if !a.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let scale = a.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+        if scale == 0.0 {
+            return None;
+        }
+        let asym = (a - a.transpose())
+            .iter()
+            .fold(0.0_f64, |s, v| s.max(v.abs()));
+        if asym <= SYMMETRY_TOL * scale
+            && let Some(c) = a.cholesky()
+        {
+            return Some(Self::Cholesky(c));
+        }
+        Lu::new(a).map(Self::Lu)
+    }
+
+    /// Overwrite `b` with `A⁻¹ b`. Always `true` (kept fallible for other factorisations).
+    pub fn solve_mut(&self, b: &mut SVector<f64, N>) -> bool {
+        match self {
+            Self::Cholesky(c) => c.solve_mut(b),
+            Self::Lu(lu) => lu.solve_mut(b),
+        }
+        true
+    }
+
+    /// Whether the Cholesky path was taken.
+    pub fn is_cholesky(&self) -> bool {
+        matches!(self, Self::Cholesky(_))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix3, Vector3};
+
+    #[test]
+    fn spd_uses_cholesky_and_solves() {
+        let a = Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0);
+        let f = Factorization::new(a).unwrap();
+        assert!(f.is_cholesky());
+        let mut b = Vector3::new(1.0, 2.0, 3.0);
+        assert!(f.solve_mut(&mut b));
+        approx::assert_relative_eq!(a * b, Vector3::new(1.0, 2.0, 3.0), epsilon = 1e-13);
+    }
+
+    #[test]
+    fn unsymmetric_and_indefinite_fall_back_to_lu() {
+        let a = Matrix3::new(0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(!Factorization::new(a).unwrap().is_cholesky());
+        let b = Matrix3::new(1.0, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+        let f = Factorization::new(b).unwrap();
+        assert!(!f.is_cholesky());
+        let mut z = Vector3::new(1.0, 1.0, 1.0);
+        assert!(f.solve_mut(&mut z));
+        approx::assert_relative_eq!(b * z, Vector3::new(1.0, 1.0, 1.0), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn singular_is_none() {
+        let a = Matrix3::new(1.0, 2.0, 3.0, 2.0, 4.0, 6.0, 0.0, 0.0, 1.0);
+        assert!(Factorization::new(a).is_none());
+        assert!(Factorization::new(Matrix3::<f64>::zeros()).is_none());
+        let mut n = Matrix3::<f64>::identity();
+        n[(1, 1)] = f64::NAN;
+        assert!(Factorization::new(n).is_none());
+    }
+}
