@@ -25,7 +25,7 @@ pub mod ode;
 pub mod scene;
 
 pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
-pub use linalg::Factorization;
+pub use linalg::{Factorization, jacobian_fd};
 pub use loads::{LoadProfile, LoadSet, Loads, NoLoads};
 pub use model::{
     FirstOrderModel, FullModel, Momentum, OperatingPoint, Reconstruct, ValiditySample,
@@ -33,4 +33,4 @@ pub use model::{
 };
 pub use monitor::{ConservationMonitor, Drift, ValidityMonitor, ValidityThresholds, Violation};
 pub use ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Rk4, Stats};
-pub use scene::{Scene, SceneError};
+pub use scene::{IntegratorSpec, ModelKind, Scene, SceneError};

@@ -121,6 +121,26 @@ impl<const N: usize> Factorization<N> {
     }
 }
 
+/// Central-difference Jacobian `J_ij ≈ ∂f_i/∂x_j` at `x`, with step `h_j = h · max(1, |x_j|)`.
+/// Truncation error `O(h²)`, round-off `O(ε/h)`: `h ≈ 1e-6` gives about 1e-9 relative accuracy.
+/// The oracle for generated analytic matrices (THEORY 4.7 rule 3, 7.4).
+pub fn jacobian_fd<const M: usize, const N: usize>(
+    mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, M>,
+    x: &SVector<f64, N>,
+    h: f64,
+) -> SMatrix<f64, M, N> {
+    let mut j = SMatrix::<f64, M, N>::zeros();
+    for k in 0..N {
+        let hk = h * x[k].abs().max(1.0);
+        let mut xp = *x;
+        let mut xm = *x;
+        xp[k] += hk;
+        xm[k] -= hk;
+        j.set_column(k, &((f(&xp) - f(&xm)) / (2.0 * hk)));
+    }
+    j
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -146,6 +166,19 @@ mod tests {
         let mut z = Vector3::new(1.0, 1.0, 1.0);
         assert!(f.solve_mut(&mut z));
         approx::assert_relative_eq!(b * z, Vector3::new(1.0, 1.0, 1.0), epsilon = 1e-14);
+    }
+
+    #[test]
+    fn fd_jacobian_of_a_known_map() {
+        // f(x) = (x0 x1, sin x2, x0²): J = [[x1, x0, 0], [0, 0, cos x2], [2 x0, 0, 0]].
+        let x = Vector3::new(0.7, -1.3, 0.4);
+        let j = jacobian_fd(
+            |x: &Vector3<f64>| Vector3::new(x[0] * x[1], x[2].sin(), x[0] * x[0]),
+            &x,
+            1e-6,
+        );
+        let exact = Matrix3::new(x[1], x[0], 0.0, 0.0, 0.0, x[2].cos(), 2.0 * x[0], 0.0, 0.0);
+        approx::assert_relative_eq!(j, exact, epsilon = 1e-8);
     }
 
     #[test]

@@ -27,10 +27,12 @@
 
 use crate::loads::{LoadProfile, LoadSet};
 use crate::monitor::ValidityThresholds;
-use crate::ode::{Dopri5, Rk4};
+use crate::ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, Rk4};
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
+use std::ops::ControlFlow;
 
 /// Which equations a scene integrates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -91,6 +93,28 @@ impl IntegratorSpec {
         match *self {
             Self::Rk4 { step } => Some(Rk4::new(step)),
             Self::Dopri5 { .. } => None,
+        }
+    }
+}
+
+/// The scene's integrator runs directly: `scene.integrator.integrate(&mut ode, …)`.
+impl Integrator for IntegratorSpec {
+    fn integrate<const N: usize, S, O>(
+        &self,
+        sys: &mut S,
+        t0: f64,
+        y0: SVector<f64, N>,
+        t_out: &[f64],
+        observer: O,
+    ) -> Result<Outcome<N>, IntegrateError>
+    where
+        S: OdeSystem<N>,
+        O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
+    {
+        match (self.dopri5(), self.rk4()) {
+            (Some(dp), _) => dp.integrate(sys, t0, y0, t_out, observer),
+            (None, Some(rk)) => rk.integrate(sys, t0, y0, t_out, observer),
+            (None, None) => unreachable!("every IntegratorSpec is one of the two"),
         }
     }
 }

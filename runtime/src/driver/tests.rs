@@ -388,3 +388,113 @@ fn construction_errors() {
         }
     );
 }
+
+/// First-order model of [`RigidPlanar`] about its own (nonlinear) motion: the linearisation
+/// `M ẋ1 = (∂f/∂x)(x0) x1` (so `D = −∂f/∂x`, `K̂ = 0`, `d = 0` for a free body) with the planar
+/// kinematics (P11) `Ṙ1 = C0 (V1 + θ1 ẑ × V0)`, `θ̇1 = ω1`. Not exact: `z0 + z1` differs from
+/// the full motion by `O(δ²)` for an initial perturbation of size `δ`.
+struct RigidFirst(RigidPlanar);
+
+impl FirstOrderModel<3, 3, 3, 3> for RigidFirst {
+    fn mass_matrix(&self, m: &mut Matrix3<f64>) {
+        *m = self.0.mass();
+    }
+    fn damping(&self, at: &OperatingPoint<'_, 3, 3>, d: &mut Matrix3<f64>) {
+        let RigidPlanar { m, s, .. } = self.0;
+        let (vx, vy, w) = (at.x0[0], at.x0[1], at.x0[2]);
+        *d = -Matrix3::new(
+            0.0,
+            m * w,
+            m * vy + 2.0 * s * w,
+            -m * w,
+            0.0,
+            -m * vx,
+            -s * w,
+            0.0,
+            -s * vx,
+        );
+    }
+    fn stiffness(&self, _at: &OperatingPoint<'_, 3, 3>, _k: &mut Matrix3<f64>) {}
+    fn forcing(&self, _at: &OperatingPoint<'_, 3, 3>, _d: &mut Vector3<f64>) {}
+    fn kinematics(
+        &self,
+        at: &OperatingPoint<'_, 3, 3>,
+        y1: &Vector3<f64>,
+        x1: &Vector3<f64>,
+        ydot1: &mut Vector3<f64>,
+    ) {
+        let (s, c) = at.y0[2].sin_cos();
+        let (vx, vy) = (x1[0] - y1[2] * at.x0[1], x1[1] + y1[2] * at.x0[0]);
+        *ydot1 = Vector3::new(c * vx - s * vy, s * vx + c * vy, x1[2]);
+    }
+}
+
+#[test]
+fn rigid_first_order_damping_equals_finite_difference_jacobian() {
+    let x0 = Vector3::new(0.5, -0.3, 2.0);
+    let y0 = Vector3::new(0.1, 0.2, 0.3);
+    let xdot0 = Vector3::zeros();
+    let at = OperatingPoint {
+        t: 0.0,
+        y0: &y0,
+        x0: &x0,
+        xdot0: &xdot0,
+        u: &[],
+    };
+    let mut d = Matrix3::zeros();
+    RigidFirst(BODY).damping(&at, &mut d);
+    let j = crate::jacobian_fd(|x: &Vector3<f64>| BODY.rhs_f(x, &[]), &x0, 1e-6);
+    approx::assert_relative_eq!(d, -j, epsilon = 1e-8);
+}
+
+#[test]
+fn perturbation_error_is_second_order_on_a_nonlinear_rigid_motion() {
+    type Full = FullOde<RigidPlanar, NoLoads, 3, 3, 6>;
+    type Pert = PerturbationOde<RigidPlanar, RigidFirst, NoLoads, 3, 3, 3, 3, 12>;
+    let (y0, x0) = (Vector3::new(0.0, 0.0, 0.0), Vector3::new(0.5, -0.3, 2.0));
+    let dir = Vector3::new(0.2, 0.5, -1.0);
+    let times: Vec<f64> = (0..=50).map(|i| i as f64 * 0.1).collect();
+    let dp = Dopri5::new(1e-12, 1e-14);
+    let mut errs = vec![];
+    let mut rigid_errs = vec![];
+    for delta in [4e-3, 2e-3, 1e-3] {
+        let mut full_states = vec![];
+        dp.integrate(
+            &mut Full::new(BODY, NoLoads, None).unwrap(),
+            0.0,
+            Full::state(&y0, &(x0 + dir * delta)),
+            &times,
+            |_, z| {
+                full_states.push(*z);
+                ControlFlow::Continue(())
+            },
+        )
+        .unwrap();
+        let mut pert = Pert::new(BODY, RigidFirst(BODY), NoLoads, None).unwrap();
+        let z = Pert::state(&y0, &x0, &Vector3::zeros(), &(dir * delta));
+        let (mut k, mut err, mut rigid_err) = (0, 0.0_f64, 0.0_f64);
+        dp.integrate(&mut pert, 0.0, z, &times, |_, z| {
+            let (y0, x0, y1, x1) = Pert::parts(z);
+            let total = Full::state(&(y0 + y1), &(x0 + x1));
+            err = err.max((total - full_states[k]).amax());
+            rigid_err = rigid_err.max((Full::state(&y0, &x0) - full_states[k]).amax());
+            k += 1;
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        errs.push(err);
+        rigid_errs.push(rigid_err);
+    }
+    eprintln!(
+        "max |z0 + z1 − z_full| for δ = 4e-3, 2e-3, 1e-3: {errs:?}; rigid only: {rigid_errs:?}"
+    );
+    for w in errs.windows(2) {
+        let ratio = w[0] / w[1];
+        assert!(
+            (3.6..4.4).contains(&ratio),
+            "halving δ should quarter the error: {ratio}"
+        );
+    }
+    // The first-order correction must beat the rigid solution by far.
+    assert!(errs[2] < 1e-2 * rigid_errs[2]);
+}
