@@ -191,3 +191,40 @@ mod tests {
         assert!(Factorization::new(n).is_none());
     }
 }
+
+#[cfg(test)]
+mod props {
+    use super::*;
+    use nalgebra::{Matrix4, Vector4};
+    use proptest::prelude::*;
+
+    fn mat4() -> impl Strategy<Value = Matrix4<f64>> {
+        proptest::collection::vec(-1.0..1.0_f64, 16).prop_map(Matrix4::from_iterator)
+    }
+
+    proptest! {
+        /// SPD `B Bᵀ + I` goes through Cholesky; residual at round-off.
+        #[test]
+        fn spd_solve_residual(b in mat4(), r in proptest::collection::vec(-1.0..1.0_f64, 4)) {
+            let a = b * b.transpose() + Matrix4::identity();
+            let f = Factorization::new(a).unwrap();
+            prop_assert!(f.is_cholesky());
+            let rhs = Vector4::from_vec(r);
+            let mut z = rhs;
+            f.solve_mut(&mut z);
+            prop_assert!((a * z - rhs).amax() < 1e-12);
+        }
+
+        /// A general, diagonally shifted matrix goes through LU; residual at round-off.
+        #[test]
+        fn lu_solve_residual(b in mat4(), r in proptest::collection::vec(-1.0..1.0_f64, 4)) {
+            let a = b + Matrix4::from_diagonal_element(5.0) + Matrix4::new(
+                0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            let f = Factorization::new(a).unwrap();
+            let rhs = Vector4::from_vec(r);
+            let mut z = rhs;
+            f.solve_mut(&mut z);
+            prop_assert!((a * z - rhs).amax() < 1e-12);
+        }
+    }
+}
