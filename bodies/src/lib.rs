@@ -6,6 +6,7 @@
 //! It must not contain generated code in git nor physics that the generator should derive.
 
 pub mod hand;
+pub mod models;
 
 /// Includes one generated module; the single place that owns the lint policy for generated code.
 macro_rules! generated_module {

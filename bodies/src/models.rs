@@ -1,0 +1,1 @@
+//! Runtime trait impls for the generated models.
