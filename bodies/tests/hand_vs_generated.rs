@@ -4,112 +4,34 @@
 //! 1e-12 relative to the size of the terms, at 1000 random states, with loads.
 
 use nalgebra::{SMatrix, SVector};
-use quasiflex_bodies::hand::{self, FirstOrder, PlanarBeamData, PlanarLoads, Term, ZeroOrder};
+use quasiflex_bodies::hand::witness::{self, ForceDirection, PointLoad, Rng, Sample, planar_loads};
+use quasiflex_bodies::hand::{self, PlanarBeamData, PlanarLoads, Term};
 use quasiflex_bodies::{planar_beam, planar_beam_end};
 use quasiflex_codegen::body::{BodyIntegrals, LoadPointKind};
 use quasiflex_codegen::spec::ForceDir;
 
-/// A small deterministic generator (xorshift), uniform in [lo, hi).
-struct Rng(u64);
-impl Rng {
-    fn u(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        lo + (hi - lo) * ((self.0 >> 11) as f64 / (1u64 << 53) as f64)
-    }
-    fn v(&mut self, n: usize, s: f64) -> Vec<f64> {
-        (0..n).map(|_| self.u(-s, s)).collect()
-    }
+/// The declared loads in the form the hand derivation takes.
+fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
+    body.loads
+        .iter()
+        .map(|lp| match &lp.kind {
+            LoadPointKind::Torque(_) => PointLoad::Torque,
+            LoadPointKind::Force { dir, x, phi, .. } => PointLoad::Force {
+                dir: match dir {
+                    ForceDir::InertialX => ForceDirection::InertialX,
+                    ForceDir::InertialY => ForceDirection::InertialY,
+                    ForceDir::BodyX => ForceDirection::BodyX,
+                    ForceDir::BodyY => ForceDirection::BodyY,
+                },
+                x: *x,
+                phi: phi.clone(),
+            },
+        })
+        .collect()
 }
 
-struct Sample {
-    z: ZeroOrder,
-    f: FirstOrder,
-    r1: [f64; 2],
-    dr1: [f64; 2],
-    u: Vec<f64>,
-}
-
-fn sample(rng: &mut Rng, n: usize, n_loads: usize) -> Sample {
-    let z = ZeroOrder {
-        theta: rng.u(-3.2, 3.2),
-        dtheta: rng.u(-2.0, 2.0),
-        ddtheta: rng.u(-3.0, 3.0),
-        ddrx: rng.u(-3.0, 3.0),
-        ddry: rng.u(-3.0, 3.0),
-    };
-    let f = FirstOrder {
-        theta: rng.u(-0.1, 0.1),
-        dtheta: rng.u(-0.3, 0.3),
-        ddtheta: rng.u(-1.0, 1.0),
-        ddrx: rng.u(-1.0, 1.0),
-        ddry: rng.u(-1.0, 1.0),
-        q: rng.v(n, 0.05),
-        dq: rng.v(n, 0.5),
-        ddq: rng.v(n, 5.0),
-    };
-    Sample {
-        z,
-        f,
-        r1: [rng.u(-0.1, 0.1), rng.u(-0.1, 0.1)],
-        dr1: [rng.u(-0.3, 0.3), rng.u(-0.3, 0.3)],
-        u: rng.v(n_loads, 5.0),
-    }
-}
-
-/// THEORY 5.4's generalised loads of the declared loads (written here from their definitions,
-/// not from the generator): torque about z; follower force along body y; force of fixed
-/// inertial direction (M̄_o0 = x_P f∥, M̃_o0 = φ_P f∥, Q̄ = φ_Pᵀ f∥).
 fn hand_loads(body: &BodyIntegrals, s: &Sample) -> PlanarLoads {
-    let n = body.n_modes;
-    let mut l = PlanarLoads::zero(n);
-    let (sn, cs) = s.z.theta.sin_cos();
-    for (lp, &u) in body.loads.iter().zip(&s.u) {
-        match &lp.kind {
-            LoadPointKind::Torque(_) => l.mo0 += u,
-            LoadPointKind::Force { dir, x, phi, .. } => {
-                let (fx, fy) = match dir {
-                    ForceDir::InertialX => (u, 0.0),
-                    ForceDir::InertialY => (0.0, u),
-                    ForceDir::BodyX => (cs * u, sn * u),
-                    ForceDir::BodyY => (-sn * u, cs * u),
-                };
-                l.fx0 += fx;
-                l.fy0 += fy;
-                match dir {
-                    ForceDir::InertialX | ForceDir::InertialY => {
-                        let f_par = cs * fx + sn * fy;
-                        let f_perp = -sn * fx + cs * fy;
-                        l.mo0 += x * f_perp;
-                        l.mbar_o0 += x * f_par;
-                        for i in 0..n {
-                            l.q0[i] += phi[i] * f_perp;
-                            l.mtilde_o0[i] += phi[i] * f_par;
-                            l.qbar[i] += phi[i] * f_par;
-                        }
-                    }
-                    ForceDir::BodyX | ForceDir::BodyY => {
-                        // The force turns with θ: first-order inertial components.
-                        l.fx1 += -fy * s.f.theta;
-                        l.fy1 += fx * s.f.theta;
-                        let (fbx, fby) = if *dir == ForceDir::BodyX {
-                            (u, 0.0)
-                        } else {
-                            (0.0, u)
-                        };
-                        l.mo0 += x * fby;
-                        for i in 0..n {
-                            l.q0[i] += phi[i] * fby;
-                            // Lever-arm change of a body-x force: M_o = −w_P f_bx.
-                            l.mtilde_o0[i] += phi[i] * fbx;
-                        }
-                    }
-                }
-            }
-        }
-    }
-    l
+    planar_loads(&point_loads(body), s.z.theta, s.f.theta, &s.u, body.n_modes)
 }
 
 fn data_of(body: &BodyIntegrals) -> PlanarBeamData {
@@ -124,25 +46,14 @@ fn data_of(body: &BodyIntegrals) -> PlanarBeamData {
     }
 }
 
-/// Hand rows (17)–(19) and (20)–(23) as term lists.
 fn hand_rows(d: &PlanarBeamData, s: &Sample, l: &PlanarLoads) -> (Vec<Vec<Term>>, Vec<Vec<Term>>) {
-    let zero = vec![
-        hand::planar_beam::eq17(d, &s.z, l),
-        hand::planar_beam::eq18(d, &s.z, l),
-        hand::planar_beam::eq19(d, &s.z, l),
-    ];
-    let mut first = vec![
-        hand::planar_beam::eq20(d, &s.z, &s.f, l),
-        hand::planar_beam::eq21(d, &s.z, &s.f, l),
-        hand::planar_beam::eq22(d, &s.z, &s.f, l),
-    ];
-    first.extend(hand::planar_beam::eq23(d, &s.z, &s.f, l));
-    (zero, first)
+    let rows = witness::hand_rows(d, s, l);
+    (rows.zero, rows.first)
 }
 
 fn compare(what: &str, got: f64, terms: &[Term]) -> f64 {
     let want = hand::residual(terms);
-    let scale: f64 = terms.iter().map(|t| t.value.abs()).sum::<f64>().max(1e-300);
+    let scale = witness::magnitude(terms).max(1e-300);
     let err = (got - want).abs() / scale;
     assert!(
         err <= 1e-12,
@@ -172,12 +83,11 @@ macro_rules! compiled_check {
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let mut worst = 0.0f64;
         for _ in 0..1000 {
-            let s = sample(&mut rng, $m::N_MODES, $m::LOAD_NAMES.len());
+            let s = Sample::random(&mut rng, $m::N_MODES, $m::LOAD_NAMES.len());
             let l = hand_loads(&body, &s);
             let (hz, hf) = hand_rows(&d, &s, &l);
-            let g0 = SVector::<f64, 3>::new(0.3, -0.2, s.z.theta);
-            let gd0 = SVector::<f64, 3>::new(0.7, -0.4, s.z.dtheta);
-            let gdd0 = SVector::<f64, 3>::new(s.z.ddrx, s.z.ddry, s.z.ddtheta);
+            let (y0, yd0, ydd0) = s.zero_inertial();
+            let (g0, gd0, gdd0) = (SVector::from(y0), SVector::from(yd0), SVector::from(ydd0));
             // Zero order: M0(θ0) g̈0 − f0 = LHS − RHS of (17)–(19).
             let mut m0 = SMatrix::<f64, 3, 3>::zeros();
             let mut f0 = SVector::<f64, 3>::zeros();
@@ -188,23 +98,10 @@ macro_rules! compiled_check {
                 worst = worst.max(compare(&format!("{} eq{}", $file, 17 + k), r0[k], &hz[k]));
             }
             // First order: M1 g̈1 + D1 ġ1 + K1 g1 − d = LHS − RHS of (20)–(23).
-            let mut g1 = SVector::<f64, NQ>::zeros();
-            let mut gd1 = SVector::<f64, NQ>::zeros();
-            let mut gdd1 = SVector::<f64, NQ>::zeros();
-            g1[0] = s.r1[0];
-            g1[1] = s.r1[1];
-            g1[2] = s.f.theta;
-            gd1[0] = s.dr1[0];
-            gd1[1] = s.dr1[1];
-            gd1[2] = s.f.dtheta;
-            gdd1[0] = s.f.ddrx;
-            gdd1[1] = s.f.ddry;
-            gdd1[2] = s.f.ddtheta;
-            for i in 0..$m::N_MODES {
-                g1[3 + i] = s.f.q[i];
-                gd1[3 + i] = s.f.dq[i];
-                gdd1[3 + i] = s.f.ddq[i];
-            }
+            let (y1, yd1, ydd1) = s.first_inertial();
+            let g1 = SVector::<f64, NQ>::from_column_slice(&y1);
+            let gd1 = SVector::<f64, NQ>::from_column_slice(&yd1);
+            let gdd1 = SVector::<f64, NQ>::from_column_slice(&ydd1);
             let mut m1 = SMatrix::<f64, NQ, NQ>::zeros();
             let mut d1 = SMatrix::<f64, NQ, NQ>::zeros();
             let mut k1 = SMatrix::<f64, NQ, NQ>::zeros();
@@ -254,7 +151,7 @@ fn derived_equations_equal_hand_derived_for_1_2_4_modes() {
             let form = &model.inertial;
             let (zs, fs) = (&form.zero.syms, &form.first.syms);
             for _ in 0..300 {
-                let s = sample(&mut rng, n, names.len());
+                let s = Sample::random(&mut rng, n, names.len());
                 let l = hand_loads(&body, &s);
                 let (hz, hf) = hand_rows(&d, &s, &l);
                 let mut env = vec![0.0; a.n_syms()];
@@ -264,22 +161,13 @@ fn derived_equations_equal_hand_derived_for_1_2_4_modes() {
                 for (k, &u) in s.u.iter().enumerate() {
                     env[model.load_syms[k].index()] = u;
                 }
-                let z = [
-                    (0.3, 0.7, s.z.ddrx),
-                    (-0.2, -0.4, s.z.ddry),
-                    (s.z.theta, s.z.dtheta, s.z.ddtheta),
-                ];
+                let (y0, yd0, ydd0) = s.zero_inertial();
                 for k in 0..3 {
-                    env[zs.y[k].index()] = z[k].0;
-                    env[zs.x[k].index()] = z[k].1;
-                    env[zs.xd[k].index()] = z[k].2;
+                    env[zs.y[k].index()] = y0[k];
+                    env[zs.x[k].index()] = yd0[k];
+                    env[zs.xd[k].index()] = ydd0[k];
                 }
-                let mut y1 = vec![s.r1[0], s.r1[1], s.f.theta];
-                y1.extend(&s.f.q);
-                let mut x1 = vec![s.dr1[0], s.dr1[1], s.f.dtheta];
-                x1.extend(&s.f.dq);
-                let mut xd1 = vec![s.f.ddrx, s.f.ddry, s.f.ddtheta];
-                xd1.extend(&s.f.ddq);
+                let (y1, x1, xd1) = s.first_inertial();
                 for k in 0..nq {
                     env[fs.y[k].index()] = y1[k];
                     env[fs.x[k].index()] = x1[k];
@@ -289,7 +177,7 @@ fn derived_equations_equal_hand_derived_for_1_2_4_modes() {
                 let zm = a.eval_many(&form.zero.mass, &env).unwrap();
                 let zf = a.eval_many(&form.zero.forcing, &env).unwrap();
                 for r in 0..3 {
-                    let v: f64 = (0..3).map(|c| zm[r * 3 + c] * z[c].2).sum::<f64>() - zf[r];
+                    let v: f64 = (0..3).map(|c| zm[r * 3 + c] * ydd0[c]).sum::<f64>() - zf[r];
                     compare(&format!("{file} n={n} eq{}", 17 + r), v, &hz[r]);
                 }
                 let res = a.eval_many(&form.first.residual, &env).unwrap();

@@ -36,6 +36,7 @@
 pub mod dalembert;
 pub mod planar_beam;
 pub mod printed;
+pub mod witness;
 
 /// Body integrals of the planar beam, THEORY (S1): `m = ∫dm`, `s_o = S_o = ∫x dm`,
 /// `i_o = I_o = ∫x² dm`, `phi_bar = Φ̄ = ∫φ dm`, `phi_tilde = Φ̃ = ∫xφ dm`,
