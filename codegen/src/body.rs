@@ -706,7 +706,6 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
 
     // Stiffness entries that cancel to round-off are structural zeros too (e.g. the coupling
     // of two orthogonal beam modes).
-    let mut k = k;
     for i in 0..n {
         for j in 0..n {
             if i != j && k[i][j].abs() <= STRUCTURAL_ZERO * (k[i][i] * k[j][j]).abs().sqrt() {

@@ -336,3 +336,72 @@ pub fn emit_planar(
         total: module.total_ops(),
     })
 }
+
+/// The derived equations as readable text (what `quasiflex expand` prints before the code).
+pub fn describe_planar(model: &PlanarModel, body: &BodyIntegrals) -> String {
+    use std::fmt::Write as _;
+    let a = &model.arena;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "body {}: {} elastic modes, loads [{}]",
+        model.name,
+        model.n_modes,
+        model.load_names.join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "  m = {:?}, S_o = {:?}, I_o = {:?}",
+        body.m, body.s_o, body.i_o
+    );
+    let _ = writeln!(
+        s,
+        "  PHI_BAR = {:?}\n  PHI_TILDE = {:?}",
+        body.phi_bar, body.phi_tilde
+    );
+    let _ = writeln!(
+        s,
+        "  constants named in the equations: {}",
+        model.consts.len()
+    );
+    let _ = writeln!(
+        s,
+        "\nenergies (quasi-coordinates):\n  T = {}\n  V = {}",
+        a.display(model.quasi.kinetic_energy),
+        a.display(model.potential)
+    );
+    for (k, (t, v)) in model.energies.t.iter().zip(&model.energies.v).enumerate() {
+        let _ = writeln!(s, "  T{k} = {}\n  V{k} = {}", a.display(*t), a.display(*v));
+    }
+    for (form, title) in [
+        (&model.quasi, "quasi-coordinates (Vx, Vy, omega, p)"),
+        (&model.inertial, "inertial coordinates (Rx, Ry, theta, q)"),
+    ] {
+        let _ = writeln!(s, "\n== {title} ==");
+        let _ = writeln!(s, "full equations E = 0:");
+        for (k, r) in form.residual.iter().enumerate() {
+            let _ = writeln!(s, "  E[{k}] = {}", a.display(*r));
+        }
+        let _ = writeln!(s, "zero order (rigid rows at q = p = 0):  M0 xd0 = f0");
+        for (k, f) in form.zero.forcing.iter().enumerate() {
+            let row: Vec<String> = (0..3)
+                .map(|c| a.display(form.zero.mass[k * 3 + c]))
+                .collect();
+            let _ = writeln!(
+                s,
+                "  M0[{k}] = [{}]   f0[{k}] = {}",
+                row.join(", "),
+                a.display(*f)
+            );
+        }
+        let _ = writeln!(s, "elastic load of the rigid motion d = Q0 - f_in:");
+        for (k, d) in form.zero.elastic_load.iter().enumerate() {
+            let _ = writeln!(s, "  d[{k}] = {}", a.display(*d));
+        }
+        let _ = writeln!(s, "first order E1 = DE(z0)[z1] = d:");
+        for (k, r) in form.first.residual.iter().enumerate() {
+            let _ = writeln!(s, "  E1[{k}] = {}", a.display(*r));
+        }
+    }
+    s
+}

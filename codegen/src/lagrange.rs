@@ -380,15 +380,19 @@ pub fn derive_planar(
         let vpx_ = a.mul2(vy, px);
         let cross = a.sub(vpy_, vpx_);
         let r2 = a.add2(dmom[2], cross);
+        // Rows are expanded so that like terms from different routes (the two halves of the
+        // Coriolis term, the cancelling V × P pieces) combine before emission.
         for (k, r) in [r0, r1, r2].into_iter().enumerate() {
-            quasi_rows.push(a.sub(r, gen_quasi[k]));
+            let r = a.sub(r, gen_quasi[k]);
+            quasi_rows.push(a.expand(r));
         }
         for i in 0..n {
             let dtq = a.diff(t_quasi, qy[3 + i]);
             let dvq = a.diff(potential, qy[3 + i]);
             let r = a.add(&[dmom[3 + i], dvq]);
             let r = a.sub(r, dtq);
-            quasi_rows.push(a.sub(r, gen_quasi[3 + i]));
+            let r = a.sub(r, gen_quasi[3 + i]);
+            quasi_rows.push(a.expand(r));
         }
     }
     let quasi_kin = {

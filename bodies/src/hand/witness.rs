@@ -63,7 +63,15 @@ impl Sample {
         };
         let r1 = [rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1)];
         let dr1 = [rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3)];
-        Sample { z, r0, dr0, f, r1, dr1, u: rng.vector(n_loads, 5.0) }
+        Sample {
+            z,
+            r0,
+            dr0,
+            f,
+            r1,
+            dr1,
+            u: rng.vector(n_loads, 5.0),
+        }
     }
 
     /// Zero-order `(y0, ẏ0, ÿ0)` in inertial coordinates `(Rx, Ry, θ)`.
@@ -103,7 +111,11 @@ pub enum PointLoad {
     /// A couple about z on the body as a whole.
     Torque,
     /// A point force at body station `x` where the modes take the values `phi`.
-    Force { dir: ForceDirection, x: f64, phi: Vec<f64> },
+    Force {
+        dir: ForceDirection,
+        x: f64,
+        phi: Vec<f64>,
+    },
 }
 
 /// Generalised loads of unit-free magnitudes `u` (THEORY 3.2 and 5.4), in the convention of
@@ -111,7 +123,13 @@ pub enum PointLoad {
 /// `M̄_o0 = x_P f∥`, `M̃_o0 = φ_P f∥`, `Q̄ = φ_Pᵀ f∥` (f∥ its component along body x); a
 /// follower force turns with θ (first-order `F_x1`, `F_y1`) and, along body x, changes its
 /// lever arm with the deflection (`M̃_o0 = φ_P f_bx`).
-pub fn planar_loads(loads: &[PointLoad], theta0: f64, theta1: f64, u: &[f64], n: usize) -> PlanarLoads {
+pub fn planar_loads(
+    loads: &[PointLoad],
+    theta0: f64,
+    theta1: f64,
+    u: &[f64],
+    n: usize,
+) -> PlanarLoads {
     let mut l = PlanarLoads::zero(n);
     let (sn, cs) = theta0.sin_cos();
     for (load, &u) in loads.iter().zip(u) {
@@ -132,20 +150,24 @@ pub fn planar_loads(loads: &[PointLoad], theta0: f64, theta1: f64, u: &[f64], n:
                         let f_perp = -sn * fx + cs * fy;
                         l.mo0 += x * f_perp;
                         l.mbar_o0 += x * f_par;
-                        for i in 0..n {
-                            l.q0[i] += phi[i] * f_perp;
-                            l.mtilde_o0[i] += phi[i] * f_par;
-                            l.qbar[i] += phi[i] * f_par;
+                        for (i, &ph) in phi.iter().enumerate().take(n) {
+                            l.q0[i] += ph * f_perp;
+                            l.mtilde_o0[i] += ph * f_par;
+                            l.qbar[i] += ph * f_par;
                         }
                     }
                     ForceDirection::BodyX | ForceDirection::BodyY => {
                         l.fx1 += -fy * theta1;
                         l.fy1 += fx * theta1;
-                        let (fbx, fby) = if *dir == ForceDirection::BodyX { (u, 0.0) } else { (0.0, u) };
+                        let (fbx, fby) = if *dir == ForceDirection::BodyX {
+                            (u, 0.0)
+                        } else {
+                            (0.0, u)
+                        };
                         l.mo0 += x * fby;
-                        for i in 0..n {
-                            l.q0[i] += phi[i] * fby;
-                            l.mtilde_o0[i] += phi[i] * fbx;
+                        for (i, &ph) in phi.iter().enumerate().take(n) {
+                            l.q0[i] += ph * fby;
+                            l.mtilde_o0[i] += ph * fbx;
                         }
                     }
                 }
@@ -164,17 +186,32 @@ pub struct Rows {
 
 /// The hand-derived (correct) equations at a sample.
 pub fn hand_rows(d: &PlanarBeamData, s: &Sample, l: &PlanarLoads) -> Rows {
-    let zero = vec![planar_beam::eq17(d, &s.z, l), planar_beam::eq18(d, &s.z, l), planar_beam::eq19(d, &s.z, l)];
-    let mut first =
-        vec![planar_beam::eq20(d, &s.z, &s.f, l), planar_beam::eq21(d, &s.z, &s.f, l), planar_beam::eq22(d, &s.z, &s.f, l)];
+    let zero = vec![
+        planar_beam::eq17(d, &s.z, l),
+        planar_beam::eq18(d, &s.z, l),
+        planar_beam::eq19(d, &s.z, l),
+    ];
+    let mut first = vec![
+        planar_beam::eq20(d, &s.z, &s.f, l),
+        planar_beam::eq21(d, &s.z, &s.f, l),
+        planar_beam::eq22(d, &s.z, &s.f, l),
+    ];
     first.extend(planar_beam::eq23(d, &s.z, &s.f, l));
     Rows { zero, first }
 }
 
 /// The printed equations at a sample.
 pub fn printed_rows(d: &PlanarBeamData, s: &Sample, l: &PlanarLoads) -> Rows {
-    let zero = vec![printed::eq17(d, &s.z, l), printed::eq18(d, &s.z, l), printed::eq19(d, &s.z, l)];
-    let mut first = vec![printed::eq20(d, &s.z, &s.f, l), printed::eq21(d, &s.z, &s.f, l), printed::eq22(d, &s.z, &s.f, l)];
+    let zero = vec![
+        printed::eq17(d, &s.z, l),
+        printed::eq18(d, &s.z, l),
+        printed::eq19(d, &s.z, l),
+    ];
+    let mut first = vec![
+        printed::eq20(d, &s.z, &s.f, l),
+        printed::eq21(d, &s.z, &s.f, l),
+        printed::eq22(d, &s.z, &s.f, l),
+    ];
     first.extend(printed::eq23(d, &s.z, &s.f, l));
     Rows { zero, first }
 }
