@@ -28,3 +28,13 @@ fn generation_is_deterministic_byte_for_byte() {
         );
     }
 }
+
+/// Golden files: the generated code of each shipped body, reviewed as a diff when it changes
+/// (`INSTA_UPDATE=always cargo test -p quasiflex-codegen --test generate` rewrites them).
+#[test]
+fn generated_code_snapshots() {
+    for name in ["planar_beam", "planar_beam_end"] {
+        let (_, code) = shipped(name);
+        insta::assert_snapshot!(name, code);
+    }
+}
