@@ -99,10 +99,10 @@ macro_rules! full_check {
                 SVector::<f64, NQ>::from_column_slice(&xd),
             );
             $m::full_mass(&yv, &mut m);
-            let no_loads = vec![0.0; $m::LOAD_NAMES.len()];
+            let no_loads = [0.0; $m::LOAD_NAMES.len()];
             $m::full_forcing(&yv, &xv, &no_loads, &mut f);
             let mx = m * xdv;
-            let want = dalembert::body_residual(&pts, &b.k, v, vd, &g[3..], &gd[3..], &gdd[3..], &vec![0.0; NQ]);
+            let want = dalembert::body_residual(&pts, &b.k, v, vd, &g[3..], &gd[3..], &gdd[3..], &[0.0; NQ]);
             for k in 0..NQ {
                 let scale = (0..NQ).map(|j| (m[(k, j)] * xd[j]).abs()).sum::<f64>() + f[k].abs() + 1.0;
                 let err = (mx[k] - f[k] - want[k]).abs() / scale;
