@@ -873,6 +873,104 @@ impl Arena {
         }
     }
 
+    /// Greedy factoring of sums (a multivariate Horner form): in a sum, the factor shared by
+    /// the most terms is pulled out, `a·x + b·x + c = x·(a + b) + c`, recursively, so that
+    /// expanded equations are emitted with fewer multiplications and read as grouped terms.
+    /// Ties go to the smaller id, so the result is deterministic. Value-preserving up to
+    /// round-off (it reassociates sums and products).
+    pub fn factor(&mut self, e: Id) -> Id {
+        let mut memo = HashMap::with_hasher(FixedState::default());
+        self.factor_memo(e, &mut memo)
+    }
+
+    fn factor_memo(&mut self, e: Id, memo: &mut HashMap<Id, Id, FixedState>) -> Id {
+        if let Some(&r) = memo.get(&e) {
+            return r;
+        }
+        let r = match self.node(e).clone() {
+            Node::Const(_) | Node::Sym(_) => e,
+            Node::Add(xs) => self.factor_terms(xs.to_vec(), memo),
+            Node::Mul(xs) => {
+                let ys: Vec<Id> = xs.iter().map(|&x| self.factor_memo(x, memo)).collect();
+                self.mul(&ys)
+            }
+            Node::Pow(b, k) => {
+                let fb = self.factor_memo(b, memo);
+                self.pow(fb, k)
+            }
+            Node::Call(f, a) => {
+                let fa = self.factor_memo(a, memo);
+                self.call(f, fa)
+            }
+        };
+        memo.insert(e, r);
+        r
+    }
+
+    /// The non-constant factor bases of a term (each once).
+    fn bases_of(&self, t: Id) -> Vec<Id> {
+        let fs: Vec<Id> = match self.node(t) {
+            Node::Mul(xs) => xs.to_vec(),
+            _ => vec![t],
+        };
+        fs.into_iter()
+            .filter(|&f| !matches!(self.node(f), Node::Const(_)))
+            .map(|f| match self.node(f) {
+                Node::Pow(b, k) if *k > 0 => *b,
+                _ => f,
+            })
+            .filter(|&b| !matches!(self.node(b), Node::Add(_)))
+            .collect()
+    }
+
+    fn factor_terms(&mut self, terms: Vec<Id>, memo: &mut HashMap<Id, Id, FixedState>) -> Id {
+        let mut count: BTreeMap<Id, usize> = BTreeMap::new();
+        for &t in &terms {
+            for b in self.bases_of(t) {
+                *count.entry(b).or_default() += 1;
+            }
+        }
+        // The most shared base; BTreeMap order makes ties go to the smaller id.
+        let best = count
+            .iter()
+            .fold(None, |acc: Option<(Id, usize)>, (&b, &c)| match acc {
+                Some((_, bc)) if bc >= c => acc,
+                _ => Some((b, c)),
+            });
+        match best {
+            Some((b, c)) if c >= 2 => {
+                let inv = self.pow(b, -1);
+                let (mut with, mut without) = (Vec::new(), Vec::new());
+                for t in terms {
+                    if self.bases_of(t).contains(&b) {
+                        with.push(self.mul2(t, inv));
+                    } else {
+                        without.push(t);
+                    }
+                }
+                let inner_sum = self.add(&with);
+                let inner = match self.node(inner_sum) {
+                    Node::Add(xs) => {
+                        let xs = xs.to_vec();
+                        self.factor_terms(xs, memo)
+                    }
+                    _ => self.factor_memo(inner_sum, memo),
+                };
+                let grouped = self.mul2(b, inner);
+                let rest = if without.is_empty() {
+                    self.zero()
+                } else {
+                    self.factor_terms(without, memo)
+                };
+                self.add2(grouped, rest)
+            }
+            _ => {
+                let fs: Vec<Id> = terms.iter().map(|&t| self.factor_memo(t, memo)).collect();
+                self.add(&fs)
+            }
+        }
+    }
+
     // ---------------------------------------------------------------- evaluation
 
     /// Evaluates `roots` with symbol values `env[sym.index()]` (symbols beyond `env` are an

@@ -543,6 +543,26 @@ pub fn derive_planar(
         [pix, piy, h]
     };
 
+    // What is emitted is factored (grouped sums, fewer multiplications); the residual rows
+    // stay expanded, one monomial per term, for `expand` and the checks.
+    let mut quasi = quasi;
+    let mut inertial = inertial;
+    for form in [&mut quasi, &mut inertial] {
+        for v in [
+            &mut form.mass,
+            &mut form.forcing,
+            &mut form.zero.forcing,
+            &mut form.zero.elastic_load,
+            &mut form.first.damping,
+            &mut form.first.stiffness,
+            &mut form.first.forcing,
+        ] {
+            for e in v.iter_mut() {
+                *e = a.factor(*e);
+            }
+        }
+    }
+
     Ok(PlanarModel {
         arena: a,
         name: body.name.clone(),
@@ -567,11 +587,13 @@ fn dot(a: &mut Arena, xs: &[Id], ys: &[Id]) -> Id {
 fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -> Form {
     let zero_acc: BTreeMap<Sym, Id> = s.xd.iter().map(|&v| (v, a.zero())).collect();
     let mass = jacobian(a, &rows, &s.xd);
+    // Negations are distributed (expand) so the emitted forcing reads as loads minus terms.
     let forcing: Vec<Id> = rows
         .iter()
         .map(|&r| {
             let r0 = a.subs(r, &zero_acc);
-            a.neg(r0)
+            let n = a.neg(r0);
+            a.expand(n)
         })
         .collect();
 
@@ -624,10 +646,17 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
         .iter()
         .map(|&r| {
             let r0 = a.subs(r, &zacc);
-            a.neg(r0)
+            let n = a.neg(r0);
+            a.expand(n)
         })
         .collect();
-    let elastic_load: Vec<Id> = rows0[3..].iter().map(|&r| a.neg(r)).collect();
+    let elastic_load: Vec<Id> = rows0[3..]
+        .iter()
+        .map(|&r| {
+            let n = a.neg(r);
+            a.expand(n)
+        })
+        .collect();
     let zkin: Vec<Id> = a.subs_all(&kin[..3], &base);
 
     // First order: D E(z0)[z1] (THEORY 4.7, rule 1).

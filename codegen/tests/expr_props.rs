@@ -144,6 +144,20 @@ proptest! {
     }
 
     #[test]
+    fn factoring_preserves_value(t in tree(), env in point()) {
+        let (mut a, vars) = setup();
+        let e = build(&mut a, &vars, &t);
+        let ex = a.expand(e);
+        let f = a.factor(ex);
+        let reference = eval_tree(&t, &env);
+        prop_assume!(reference.is_finite() && reference.abs() < 1e6);
+        let v = a.eval(f, &env).unwrap();
+        let scale = coeff_mass(&mut a, ex).max(1.0) * 1.2f64.powi(12);
+        prop_assert!((v - reference).abs() <= 1e-10 * scale.max(reference.abs()), "{} vs {}", v, reference);
+        a.check().unwrap();
+    }
+
+    #[test]
     fn derivative_matches_central_difference(t in tree(), env in point(), k in 0..NVARS) {
         let (mut a, vars) = setup();
         let e = build(&mut a, &vars, &t);
