@@ -71,7 +71,8 @@ pub fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
         .collect()
 }
 
-fn data_of(b: &BodyIntegrals) -> PlanarBeamData {
+/// The hand derivation's view of the body integrals (THEORY S1).
+pub fn data_of(b: &BodyIntegrals) -> PlanarBeamData {
     PlanarBeamData {
         m: b.m,
         s_o: b.s_o,

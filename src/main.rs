@@ -9,9 +9,9 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-mod check;
-mod expand;
 mod run;
+
+use quasiflex::{check, expand};
 
 #[derive(Parser)]
 #[command(

@@ -4,46 +4,19 @@
 //! 1e-12 relative to the size of the terms, at 1000 random states, with loads.
 
 use nalgebra::{SMatrix, SVector};
-use quasiflex_bodies::hand::witness::{self, ForceDirection, PointLoad, Rng, Sample, planar_loads};
+use quasiflex_bodies::hand::witness::{self, Rng, Sample, planar_loads};
 use quasiflex_bodies::hand::{self, PlanarBeamData, PlanarLoads, Term};
 use quasiflex_bodies::{planar_beam, planar_beam_end};
-use quasiflex_codegen::body::{BodyIntegrals, LoadPointKind};
-use quasiflex_codegen::spec::ForceDir;
-
-/// The declared loads in the form the hand derivation takes.
-fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
-    body.loads
-        .iter()
-        .map(|lp| match &lp.kind {
-            LoadPointKind::Torque(_) => PointLoad::Torque,
-            LoadPointKind::Force { dir, x, phi, .. } => PointLoad::Force {
-                dir: match dir {
-                    ForceDir::InertialX => ForceDirection::InertialX,
-                    ForceDir::InertialY => ForceDirection::InertialY,
-                    ForceDir::BodyX => ForceDirection::BodyX,
-                    ForceDir::BodyY => ForceDirection::BodyY,
-                },
-                x: *x,
-                phi: phi.clone(),
-            },
-        })
-        .collect()
-}
+use quasiflex_codegen::body::BodyIntegrals;
 
 fn hand_loads(body: &BodyIntegrals, s: &Sample) -> PlanarLoads {
-    planar_loads(&point_loads(body), s.z.theta, s.f.theta, &s.u, body.n_modes)
-}
-
-fn data_of(body: &BodyIntegrals) -> PlanarBeamData {
-    PlanarBeamData {
-        m: body.m,
-        s_o: body.s_o,
-        i_o: body.i_o,
-        phi_bar: body.phi_bar.clone(),
-        phi_tilde: body.phi_tilde.clone(),
-        m_qq: body.m_qq.clone(),
-        k: body.k.clone(),
-    }
+    planar_loads(
+        &quasiflex::check::point_loads(body),
+        s.z.theta,
+        s.f.theta,
+        &s.u,
+        body.n_modes,
+    )
 }
 
 fn hand_rows(d: &PlanarBeamData, s: &Sample, l: &PlanarLoads) -> (Vec<Vec<Term>>, Vec<Vec<Term>>) {
@@ -63,7 +36,9 @@ fn compare(what: &str, got: f64, terms: &[Term]) -> f64 {
 }
 
 fn load_body(file: &str, modes: Option<usize>) -> (BodyIntegrals, String) {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("bodies")
+        .join(file);
     let mut src = std::fs::read_to_string(&path).unwrap();
     if let Some(n) = modes {
         src = src.replace("modes = 4", &format!("modes = {n}"));
@@ -79,7 +54,7 @@ macro_rules! compiled_check {
     ($m:ident, $file:literal) => {{
         const NQ: usize = $m::NQ;
         let (body, _) = load_body($file, None);
-        let d = data_of(&body);
+        let d = quasiflex::check::data_of(&body);
         let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
         let mut worst = 0.0f64;
         for _ in 0..1000 {
@@ -145,7 +120,7 @@ fn derived_equations_equal_hand_derived_for_1_2_4_modes() {
             let names: Vec<String> = body.loads.iter().map(|l| l.name.clone()).collect();
             let model = quasiflex_codegen::lagrange::derive_planar(&body, &names).unwrap();
             let a = &model.arena;
-            let d = data_of(&body);
+            let d = quasiflex::check::data_of(&body);
             let mut rng = Rng(0x2545_f491_4f6c_dd1d ^ n as u64);
             let nq = 3 + n;
             let form = &model.inertial;
