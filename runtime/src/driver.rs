@@ -249,9 +249,9 @@ pub struct PerturbationOde<
     pub first: F,
     /// The load profiles.
     pub loads: L,
-    m0r: Factorization<NX0>,
-    m0hat: Factorization<NX1>,
-    u: Vec<f64>,
+    pub(crate) m0r: Factorization<NX0>,
+    pub(crate) m0hat: Factorization<NX1>,
+    pub(crate) u: Vec<f64>,
 }
 
 /// The four parts of a perturbation state.

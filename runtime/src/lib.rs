@@ -23,6 +23,7 @@ pub mod model;
 pub mod monitor;
 pub mod ode;
 pub mod scene;
+pub mod split;
 
 pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
 pub use linalg::{Factorization, jacobian_fd};

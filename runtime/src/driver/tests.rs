@@ -498,3 +498,85 @@ fn perturbation_error_is_second_order_on_a_nonlinear_rigid_motion() {
     // The first-order correction must beat the rigid solution by far.
     assert!(errs[2] < 1e-2 * rigid_errs[2]);
 }
+
+/// Max |z_split − z_ref| over the toy's output times, the reference from Dormand–Prince at
+/// 1e-12.
+fn split_error(
+    toy: Toy,
+    y: Vector2<f64>,
+    x: Vector2<f64>,
+    h: f64,
+    t_end: f64,
+) -> Result<f64, crate::IntegrateError> {
+    use crate::split::SplitTrapezoid;
+    let (mut y0, mut x0, mut y1, mut x1) = Default::default();
+    toy.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
+    let z0 = ToyPert::state(&y0, &x0, &y1, &x1);
+    let times: Vec<f64> = (1..=20).map(|i| i as f64 * t_end / 20.0).collect();
+    let mut reference = vec![];
+    let mut p = ToyPert::new(toy, toy, toy_loads(), Some(2)).unwrap();
+    Dopri5::new(1e-12, 1e-14)
+        .integrate(&mut p, 0.0, z0, &times, |_, z| {
+            reference.push(*z);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    let mut p = ToyPert::new(toy, toy, toy_loads(), Some(2)).unwrap();
+    let mut k = 0;
+    let mut worst: f64 = 0.0;
+    p.integrate_split::<4, _>(SplitTrapezoid { h }, 0.0, z0, &times, |_, z| {
+        worst = worst.max((z - reference[k]).amax());
+        k += 1;
+        ControlFlow::Continue(())
+    })?;
+    Ok(worst)
+}
+
+#[test]
+fn split_trapezoid_converges_at_order_two() {
+    let hs = [4e-3, 2e-3, 1e-3];
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| {
+            split_error(
+                TOY,
+                Vector2::new(0.1, 0.02),
+                Vector2::new(-0.3, 0.5),
+                h,
+                2.0,
+            )
+            .unwrap()
+        })
+        .collect();
+    let slope = (errs[0] / errs[2]).ln() / (hs[0] / hs[2]).ln();
+    eprintln!("split trapezoid errors {errs:?}, slope {slope:.3}");
+    assert!((slope - 2.0).abs() < 0.2, "slope {slope}");
+}
+
+#[test]
+fn split_trapezoid_is_stable_where_rk4_is_not() {
+    // Elastic frequency √(k/μ') ≈ 4000 rad/s: RK4's stability limit is h ≈ 2.8/ω ≈ 7e-4 s.
+    let stiff = Toy {
+        k: 4.0e6,
+        c: 20.0,
+        ..TOY
+    };
+    let h = 5e-3;
+    let (y, x) = (Vector2::new(0.1, 0.0), Vector2::new(-0.3, 0.0));
+    let (mut y0, mut x0, mut y1, mut x1) = Default::default();
+    stiff.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
+    let z0 = ToyPert::state(&y0, &x0, &y1, &x1);
+    let times: Vec<f64> = (1..=20).map(|i| i as f64 * 0.1).collect();
+    let mut p = ToyPert::new(stiff, stiff, toy_loads(), Some(2)).unwrap();
+    let explicit = Rk4::new(h).integrate(&mut p, 0.0, z0, &times, |_, _| ControlFlow::Continue(()));
+    let blew_up = match explicit {
+        Err(_) => true,
+        Ok(out) => !(out.y.amax() < 1e3),
+    };
+    assert!(blew_up, "RK4 at h = {h} should be unstable on this system");
+    // Started without elastic transient (q = p = 0 with smooth loads), the fast mode stays
+    // quasi-static; the trapezoidal rule follows it at a step 7× beyond RK4's limit.
+    let err = split_error(stiff, y, x, h, 2.0).unwrap();
+    eprintln!("stiff toy: split trapezoid at h = {h}: max error {err:.2e}");
+    assert!(err < 1e-3, "{err}");
+}

@@ -1,0 +1,212 @@
+//! A split scheme for the perturbation model when the elastic part is stiff (THEORY 4.10, last
+//! paragraph): classical RK4 for the nonlinear, non-stiff zero-order problem, and the
+//! trapezoidal rule (A-stable, order 2) for the linear first-order problem with its
+//! coefficients taken at the zero-order states at both ends of the step. Because the
+//! first-order system is linear, each implicit step is one linear solve: no Newton iteration.
+
+use crate::driver::PerturbationOde;
+use crate::linalg::Lu;
+use crate::loads::Loads;
+use crate::model::{FirstOrderModel, OperatingPoint, ZeroOrderModel};
+use crate::ode::{IntegrateError, Outcome, Stats};
+use nalgebra::{SMatrix, SVector};
+
+/// Fixed-step split integrator: RK4 (zero order) + trapezoidal rule (first order).
+#[derive(Debug, Clone, Copy)]
+pub struct SplitTrapezoid {
+    /// Largest step, s; each output interval is divided into equal steps no longer than this.
+    pub h: f64,
+}
+
+/// The first-order system `ż1 = A z1 + b` at one operating point, `z1 = [y1; x1]`.
+struct Linear<const N1: usize> {
+    a: SMatrix<f64, N1, N1>,
+    b: SVector<f64, N1>,
+}
+
+impl<
+    Z,
+    F,
+    L,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const N: usize,
+> PerturbationOde<Z, F, L, NY0, NX0, NY1, NX1, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    F: FirstOrderModel<NY0, NX0, NY1, NX1>,
+    L: Loads,
+{
+    /// Zero-order right-hand side `(ẏ0, ẋ0)` at time `t` (loads evaluated into `self.u`).
+    fn zero_rates(
+        &mut self,
+        t: f64,
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+    ) -> Result<(SVector<f64, NY0>, SVector<f64, NX0>), IntegrateError> {
+        self.loads.eval_into(t, &mut self.u);
+        let mut yd = SVector::zeros();
+        self.zero.kinematics(y0, x0, &mut yd);
+        let mut xd = SVector::zeros();
+        self.zero.forcing(y0, x0, &self.u, &mut xd);
+        if !self.m0r.solve_mut(&mut xd) {
+            return Err(IntegrateError::SingularMassMatrix { t });
+        }
+        Ok((yd, xd))
+    }
+
+    /// `A`, `b` of the first-order system at the zero-order state `(y0, x0)` at `t`.
+    fn linear<const N1: usize>(
+        &mut self,
+        t: f64,
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+    ) -> Result<Linear<N1>, IntegrateError> {
+        let (_, xd0) = self.zero_rates(t, y0, x0)?;
+        let at = OperatingPoint {
+            t,
+            y0,
+            x0,
+            xdot0: &xd0,
+            u: &self.u,
+        };
+        let mut d = SMatrix::<f64, NX1, NX1>::zeros();
+        self.first.damping(&at, &mut d);
+        let mut k = SMatrix::<f64, NX1, NY1>::zeros();
+        self.first.stiffness(&at, &mut k);
+        let mut f = SVector::<f64, NX1>::zeros();
+        self.first.forcing(&at, &mut f);
+        let mut a = SMatrix::<f64, N1, N1>::zeros();
+        let mut b = SVector::<f64, N1>::zeros();
+        // Kinematics is linear in (y1, x1): its columns are its values at unit vectors.
+        for c in 0..NY1 + NX1 {
+            let (mut y1, mut x1) = (SVector::<f64, NY1>::zeros(), SVector::<f64, NX1>::zeros());
+            if c < NY1 {
+                y1[c] = 1.0;
+            } else {
+                x1[c - NY1] = 1.0;
+            }
+            let mut yd1 = SVector::<f64, NY1>::zeros();
+            self.first.kinematics(&at, &y1, &x1, &mut yd1);
+            for r in 0..NY1 {
+                a[(r, c)] = yd1[r];
+            }
+            // ẋ1 = M̂0⁻¹(d − D x1 − K y1): column c of −M̂0⁻¹ [K | D].
+            let mut col = if c < NY1 {
+                -k.column(c).into_owned()
+            } else {
+                -d.column(c - NY1).into_owned()
+            };
+            if !self.m0hat.solve_mut(&mut col) {
+                return Err(IntegrateError::SingularMassMatrix { t });
+            }
+            for r in 0..NX1 {
+                a[(NY1 + r, c)] = col[r];
+            }
+        }
+        if !self.m0hat.solve_mut(&mut f) {
+            return Err(IntegrateError::SingularMassMatrix { t });
+        }
+        for r in 0..NX1 {
+            b[NY1 + r] = f[r];
+        }
+        Ok(Linear { a, b })
+    }
+
+    /// Integrates with [`SplitTrapezoid`]. `N1` must equal `NY1 + NX1` (checked, since stable
+    /// Rust cannot compute it from the other sizes). Reports the state at each `t_out` to
+    /// `observer` (which may stop the run by returning `Break`).
+    pub fn integrate_split<const N1: usize, O>(
+        &mut self,
+        scheme: SplitTrapezoid,
+        t0: f64,
+        z0: SVector<f64, N>,
+        t_out: &[f64],
+        mut observer: O,
+    ) -> Result<Outcome<N>, IntegrateError>
+    where
+        O: FnMut(f64, &SVector<f64, N>) -> std::ops::ControlFlow<()>,
+    {
+        if N1 != NY1 + NX1 {
+            return Err(IntegrateError::InvalidSetting {
+                reason: format!("N1 = {N1} but NY1 + NX1 = {}", NY1 + NX1),
+            });
+        }
+        if !(scheme.h > 0.0 && scheme.h.is_finite()) {
+            return Err(IntegrateError::InvalidSetting {
+                reason: format!("step h = {} must be positive", scheme.h),
+            });
+        }
+        let mut stats = Stats::default();
+        let (mut t, mut z) = (t0, z0);
+        let eye = SMatrix::<f64, N1, N1>::identity();
+        let mut stopped = false;
+        for &to in t_out {
+            if to < t {
+                return Err(IntegrateError::InvalidSetting {
+                    reason: format!("output time {to} before {t}"),
+                });
+            }
+            let steps = ((to - t) / scheme.h).ceil().max(0.0) as usize;
+            let h = if steps > 0 {
+                (to - t) / steps as f64
+            } else {
+                0.0
+            };
+            for _ in 0..steps {
+                let (y0, x0, y1, x1) = Self::parts(&z);
+                // Zero order: classical RK4.
+                let (k1y, k1x) = self.zero_rates(t, &y0, &x0)?;
+                let (k2y, k2x) = self.zero_rates(
+                    t + h / 2.0,
+                    &(y0 + k1y * (h / 2.0)),
+                    &(x0 + k1x * (h / 2.0)),
+                )?;
+                let (k3y, k3x) = self.zero_rates(
+                    t + h / 2.0,
+                    &(y0 + k2y * (h / 2.0)),
+                    &(x0 + k2x * (h / 2.0)),
+                )?;
+                let (k4y, k4x) = self.zero_rates(t + h, &(y0 + k3y * h), &(x0 + k3x * h))?;
+                let y0n = y0 + (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (h / 6.0);
+                let x0n = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
+                // First order: (I − h/2 A₊) z₊ = (I + h/2 A) z + h/2 (b + b₊).
+                let now = self.linear::<N1>(t, &y0, &x0)?;
+                let next = self.linear::<N1>(t + h, &y0n, &x0n)?;
+                stats.rhs_evals += 6;
+                let mut z1 = SVector::<f64, N1>::zeros();
+                z1.fixed_rows_mut::<NY1>(0).copy_from(&y1);
+                z1.fixed_rows_mut::<NX1>(NY1).copy_from(&x1);
+                let mut rhs = (eye + now.a * (h / 2.0)) * z1 + (now.b + next.b) * (h / 2.0);
+                let lu = Lu::new(eye - next.a * (h / 2.0))
+                    .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
+                stats.factorizations += 1;
+                lu.solve_mut(&mut rhs);
+                let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
+                let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
+                z = Self::state(&y0n, &x0n, &y1n, &x1n);
+                t += h;
+                stats.steps += 1;
+                if let Some(bad) = z.iter().position(|v| !v.is_finite()) {
+                    return Err(IntegrateError::NonFinite {
+                        t,
+                        what: format!("state component {bad}"),
+                    });
+                }
+            }
+            t = to;
+            if observer(t, &z).is_break() {
+                stopped = true;
+                break;
+            }
+        }
+        Ok(Outcome {
+            t,
+            y: z,
+            stats,
+            stopped,
+        })
+    }
+}
