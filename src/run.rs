@@ -1,5 +1,23 @@
 //! `quasiflex run SCENE.toml`: integrate a scene and write its CSV.
-use std::path::PathBuf;
+//!
+//! The scene names a body of the registry (`quasiflex_bodies::models::lookup`), the model
+//! (`rigid`, `perturbation`, `full`) and the integrator. Every model's output is written in the
+//! full model's coordinates (the perturbation solution reconstructed as `z0 + z1`, THEORY P12;
+//! the rigid one with `q = p = 0`), so energy and momentum are always the exact functions of the
+//! full model (THEORY 7.3). The CSV is written only after the run succeeded, through a
+//! temporary file and a rename, so a failed run never leaves a half-written file.
+use anyhow::{Context, anyhow};
+use nalgebra::SVector;
+use quasiflex_bodies::models::{self, BodyVisitor, PlanarBody};
+use quasiflex_runtime::{
+    ConservationMonitor, FullOde, Integrator, LoadSet, ModelKind, OdeSystem, PerturbationOde,
+    RigidOde, Scene, Stats, ValidityMonitor,
+};
+use std::fs;
+use std::io::Write;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 #[derive(clap::Args)]
 pub struct RunArgs {
@@ -11,8 +29,283 @@ pub struct RunArgs {
 }
 
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
-    anyhow::bail!(
-        "`run` is not implemented yet (scene {})",
-        args.scene.display()
-    )
+    let path = args.scene.display().to_string();
+    let text = fs::read_to_string(&args.scene).with_context(|| format!("reading scene {path}"))?;
+    let scene = Scene::from_toml_str(&text, &path)?;
+    let kind = models::lookup(&scene.body).ok_or_else(|| {
+        anyhow!(
+            "{path}: `body`: unknown body `{}`; the shipped bodies are: {}",
+            scene.body,
+            models::BODY_NAMES.join(", ")
+        )
+    })?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| args.scene.with_extension("csv"));
+    let start = Instant::now();
+    let result = kind.visit(Runner {
+        scene: &scene,
+        path: &path,
+    })?;
+    let wall = start.elapsed();
+    write_atomic(&out, &result.csv).with_context(|| format!("writing {}", out.display()))?;
+    for w in &result.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "{} {:?}: t = {} s, {}, max|tip| = {:.3e} m, max drift E/P/H = {:.1e}/{:.1e}/{:.1e}, \
+         steps = {} ({} rejected), rhs = {}, wall = {:.1} ms -> {}",
+        scene.body,
+        scene.model,
+        result.t_end,
+        result.final_state,
+        result.max_tip,
+        result.max_drift[0],
+        result.max_drift[1],
+        result.max_drift[2],
+        result.stats.steps,
+        result.stats.rejected,
+        result.stats.rhs_evals,
+        wall.as_secs_f64() * 1e3,
+        out.display()
+    );
+    Ok(())
+}
+
+/// What a successful run produced.
+struct RunResult {
+    csv: Vec<u8>,
+    t_end: f64,
+    final_state: String,
+    max_tip: f64,
+    max_drift: [f64; 3],
+    stats: Stats,
+    warnings: Vec<String>,
+}
+
+struct Runner<'a> {
+    scene: &'a Scene,
+    path: &'a str,
+}
+
+impl BodyVisitor for Runner<'_> {
+    type Output = anyhow::Result<RunResult>;
+
+    fn visit<const NQ: usize, const NF: usize, const NP: usize, B: PlanarBody<NQ>>(
+        self,
+        body: B,
+    ) -> Self::Output {
+        let (scene, path) = (self.scene, self.path);
+        scene.validate(path, B::N_MODES, B::LOAD_NAMES)?;
+        let loads = scene.load_set(B::LOAD_NAMES);
+        let n_loads = Some(B::LOAD_NAMES.len());
+        let (y, x) = initial_state::<NQ>(scene, B::N_MODES);
+        let t_out = scene.output_times();
+        let mut rec = Recorder::<NQ, B>::new(body)?;
+        let mut warnings = Vec::new();
+
+        let outcome = match scene.model {
+            ModelKind::Full => {
+                let mut ode = FullOde::<B, LoadSet, NQ, NQ, NF>::new(body, loads, n_loads)?;
+                let z0 = FullOde::<B, LoadSet, NQ, NQ, NF>::state(&y, &x);
+                integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                    let (y, x) = FullOde::<B, LoadSet, NQ, NQ, NF>::parts(z);
+                    rec.record(t, &y, &x)
+                })
+                .map(|o| (o.t, o.stats))
+            }
+            ModelKind::Rigid => {
+                if y.iter().skip(3).chain(x.iter().skip(3)).any(|v| *v != 0.0) {
+                    warnings.push(format!(
+                        "{path}: the rigid model ignores `initial.q` and `initial.p`"
+                    ));
+                }
+                let mut ode = RigidOde::<B, LoadSet, 3, 3, 6>::new(body, loads, n_loads)?;
+                let z0 = RigidOde::<B, LoadSet, 3, 3, 6>::state(
+                    &y.fixed_rows::<3>(0).into_owned(),
+                    &x.fixed_rows::<3>(0).into_owned(),
+                );
+                integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                    let (y0, x0) = RigidOde::<B, LoadSet, 3, 3, 6>::parts(z);
+                    let mut y = SVector::<f64, NQ>::zeros();
+                    let mut x = SVector::<f64, NQ>::zeros();
+                    y.fixed_rows_mut::<3>(0).copy_from(&y0);
+                    x.fixed_rows_mut::<3>(0).copy_from(&x0);
+                    rec.record(t, &y, &x)
+                })
+                .map(|o| (o.t, o.stats))
+            }
+            ModelKind::Perturbation => {
+                type P<B, const NQ: usize, const NP: usize> =
+                    PerturbationOde<B, B, LoadSet, 3, 3, NQ, NQ, NP>;
+                let mut ode = P::<B, NQ, NP>::new(body, body, loads, n_loads)?;
+                let (mut y0, mut x0) = (SVector::zeros(), SVector::zeros());
+                let (mut y1, mut x1) = (SVector::zeros(), SVector::zeros());
+                body.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
+                let z0 = P::<B, NQ, NP>::state(&y0, &x0, &y1, &x1);
+                let mut validity = ValidityMonitor::new(scene.validity);
+                let r = integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                    let (y0, x0, y1, x1) = P::<B, NQ, NP>::parts(z);
+                    validity.observe(t, &body.validity(&y0, &x0, &y1, &x1));
+                    let (mut y, mut x) = (SVector::zeros(), SVector::zeros());
+                    body.reconstruct(&y0, &x0, &y1, &x1, &mut y, &mut x);
+                    rec.record(t, &y, &x)
+                });
+                warnings.extend(validity.violations().iter().map(|v| v.to_string()));
+                r.map(|o| (o.t, o.stats))
+            }
+        }
+        .map_err(|e| anyhow!("{path}: integration failed: {e}"))?;
+
+        rec.finish(outcome.0, outcome.1, warnings)
+    }
+}
+
+/// The scene's initial state as full-model coordinates and quasi-velocities.
+fn initial_state<const NQ: usize>(
+    scene: &Scene,
+    n_modes: usize,
+) -> (SVector<f64, NQ>, SVector<f64, NQ>) {
+    let i = &scene.initial;
+    let (q, p) = (scene.initial_q(n_modes), scene.initial_p(n_modes));
+    let mut y = SVector::<f64, NQ>::zeros();
+    let mut x = SVector::<f64, NQ>::zeros();
+    y[0] = i.r[0];
+    y[1] = i.r[1];
+    y[2] = i.theta;
+    x[0] = i.v[0];
+    x[1] = i.v[1];
+    x[2] = i.omega;
+    for k in 0..n_modes {
+        y[3 + k] = q[k];
+        x[3 + k] = p[k];
+    }
+    (y, x)
+}
+
+fn integrate<const N: usize, S: OdeSystem<N>>(
+    integrator: &impl Integrator,
+    ode: &mut S,
+    z0: SVector<f64, N>,
+    t_out: &[f64],
+    mut record: impl FnMut(f64, &SVector<f64, N>) -> anyhow::Result<()>,
+) -> anyhow::Result<quasiflex_runtime::Outcome<N>> {
+    let mut failure = None;
+    let outcome = integrator.integrate(ode, 0.0, z0, t_out, |t, z| match record(t, z) {
+        Ok(()) => ControlFlow::Continue(()),
+        Err(e) => {
+            failure = Some(e);
+            ControlFlow::Break(())
+        }
+    })?;
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(outcome),
+    }
+}
+
+/// Builds the CSV rows and the summary from full-model states.
+struct Recorder<const NQ: usize, B> {
+    body: B,
+    csv: csv::Writer<Vec<u8>>,
+    monitor: Option<ConservationMonitor>,
+    max_tip: f64,
+    last: Option<(SVector<f64, NQ>, SVector<f64, NQ>)>,
+}
+
+impl<const NQ: usize, B: PlanarBody<NQ>> Recorder<NQ, B> {
+    fn new(body: B) -> anyhow::Result<Self> {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        let n = B::N_MODES;
+        let mut header: Vec<String> = ["t", "Rx", "Ry", "theta"].map(String::from).to_vec();
+        header.extend((0..n).map(|k| format!("q_{k}")));
+        header.extend(["Vx", "Vy", "omega"].map(String::from));
+        header.extend((0..n).map(|k| format!("p_{k}")));
+        header.extend(
+            [
+                "tip_deflection",
+                "energy",
+                "energy_drift",
+                "linear_momentum_drift",
+                "angular_momentum_drift",
+            ]
+            .map(String::from),
+        );
+        csv.write_record(&header)?;
+        Ok(Self {
+            body,
+            csv,
+            monitor: None,
+            max_tip: 0.0,
+            last: None,
+        })
+    }
+
+    fn record(&mut self, t: f64, y: &SVector<f64, NQ>, x: &SVector<f64, NQ>) -> anyhow::Result<()> {
+        let e = self.body.energy(y, x);
+        let p = self.body.momentum(y, x);
+        let monitor = self
+            .monitor
+            .get_or_insert_with(|| ConservationMonitor::new(e, p));
+        let drift = monitor.observe(t, e, &p);
+        let tip = B::tip_deflection(y);
+        self.max_tip = self.max_tip.max(tip.abs());
+        let row = std::iter::once(t)
+            .chain(y.iter().copied())
+            .chain(x.iter().copied())
+            .chain([tip, e, drift.energy, drift.linear, drift.angular])
+            .map(|v| v.to_string());
+        self.csv.write_record(row)?;
+        self.last = Some((*y, *x));
+        Ok(())
+    }
+
+    fn finish(self, t_end: f64, stats: Stats, warnings: Vec<String>) -> anyhow::Result<RunResult> {
+        let (y, x) = self.last.ok_or_else(|| anyhow!("no output was produced"))?;
+        let d = self.monitor.map(|m| m.max()).unwrap_or_default();
+        Ok(RunResult {
+            csv: self.csv.into_inner().map_err(|e| anyhow!("{e}"))?,
+            t_end,
+            final_state: format!(
+                "R = ({:.4}, {:.4}) m, theta = {:.6} rad, omega = {:.3e} rad/s, tip = {:.3e} m",
+                y[0],
+                y[1],
+                y[2],
+                x[2],
+                B::tip_deflection(&y)
+            ),
+            max_tip: self.max_tip,
+            max_drift: [d.energy, d.linear, d.angular],
+            stats,
+            warnings,
+        })
+    }
+}
+
+/// Write `bytes` to `path` through a temporary file in the same directory and a rename, so
+/// `path` is either the old file or the complete new one.
+fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{} is not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let written = (|| -> std::io::Result<()> {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if written.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    Ok(written?)
 }
