@@ -4,7 +4,7 @@ mod common;
 
 use common::*;
 use quasiflex_bodies::models::{PlanarBeam, PlanarBeamEnd, PlanarBody};
-use quasiflex_runtime::{ConservationMonitor, Dopri5, FullModel, LoadProfile};
+use quasiflex_runtime::{ConservationMonitor, Dopri5, LoadProfile};
 
 fn max_drift<B: PlanarBody<NQ>>(body: B, v: [f64; 2], q: [f64; 4]) -> [f64; 3] {
     let (mut y, x) = state(v, 1.0, q);
