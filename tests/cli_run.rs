@@ -1,0 +1,142 @@
+//! `quasiflex run` end to end: the shipped slew scene writes a complete CSV; a bad scene fails
+//! with the offending key named and leaves no CSV behind.
+use std::path::Path;
+use std::process::Command;
+
+fn quasiflex() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_quasiflex"))
+}
+
+fn scene(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn slew_scene_writes_a_complete_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("slew.csv");
+    let run = quasiflex()
+        .args(["run", &scene("slew.toml"), "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    assert_eq!(stdout.lines().count(), 1, "{stdout}");
+    assert!(
+        stdout.contains("steps =") && stdout.contains("max|tip|"),
+        "{stdout}"
+    );
+
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[..4], ["t", "Rx", "Ry", "theta"]);
+    for col in [
+        "q_3",
+        "omega",
+        "p_0",
+        "tip_deflection",
+        "energy",
+        "energy_drift",
+    ] {
+        assert!(header.contains(&col), "{header:?}");
+    }
+    assert_eq!(*header.last().unwrap(), "angular_momentum_drift");
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    // 6 s at 0.01 s, both ends included.
+    assert_eq!(rows.len(), 601);
+    for r in &rows {
+        assert_eq!(r.len(), header.len());
+        assert!(r.iter().all(|v| v.is_finite()), "{r:?}");
+    }
+    let last = rows.last().unwrap();
+    assert_eq!(last[0], 6.0);
+    // Rest to rest through ~1 rad.
+    assert!((last[3] - 1.0).abs() < 1e-3, "theta = {}", last[3]);
+    assert!(last[10].abs() < 1e-6, "omega = {}", last[10]);
+    // No temporary file left beside the output.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn unknown_key_is_named_and_no_csv_is_left() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scene("slew.toml"))
+        .unwrap()
+        .replace("omega = 0.0", "omega = 0.0\nomgea = 1.0");
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let out = dir.path().join("bad.csv");
+    let run = quasiflex()
+        .arg("run")
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(stderr.contains("initial.omgea"), "{stderr}");
+    assert!(stderr.contains("bad.toml"), "{stderr}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the scene"
+    );
+}
+
+#[test]
+fn numerical_failure_reports_time_and_leaves_no_csv() {
+    // RK4 at 0.01 s on the end-origin beam, whose stiffest polynomial mode is far beyond the
+    // stability limit: the state blows up.
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(scene("spin.toml"))
+        .unwrap()
+        .replace("\"planar_beam\"", "\"planar_beam_end\"")
+        .replace(
+            "method = \"dopri5\"\nrtol = 1e-10\natol = 1e-13",
+            "method = \"rk4\"\nstep = 0.01",
+        );
+    assert!(text.contains("rk4"));
+    let bad = dir.path().join("blowup.toml");
+    std::fs::write(&bad, text).unwrap();
+    let run = quasiflex().arg("run").arg(&bad).output().unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(stderr.contains("at t = "), "{stderr}");
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "{stderr}"
+    );
+}
+
+#[test]
+fn unknown_body_and_wrong_mode_count_are_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(scene("spin.toml")).unwrap();
+    for (edit, key) in [
+        (src.replace("\"planar_beam\"", "\"planar_bean\""), "`body`"),
+        (
+            src.replace("q = [0.005, 0.0, 0.0, 0.0]", "q = [0.005]"),
+            "initial.q",
+        ),
+    ] {
+        let bad = dir.path().join("s.toml");
+        std::fs::write(&bad, edit).unwrap();
+        let run = quasiflex().arg("run").arg(&bad).output().unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success() && stderr.contains(key), "{stderr}");
+    }
+}

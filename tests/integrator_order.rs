@@ -1,0 +1,73 @@
+//! Convergence orders of the integrators on the full model: RK4 at order 4, Dormand–Prince
+//! (run at a fixed step) at order 5. Mass-centre beam translating, spinning at 1 rad/s, first
+//! mode (90 rad/s) deflected, 1 s; the reference is adaptive Dormand–Prince at rtol 1e-13.
+//!
+//! Measured: RK4 slope 3.94, Dormand–Prince 5.07. With the second mode (248 rad/s) excited as
+//! well, Dormand–Prince measured 6.05–6.4 over h = 4e-3 … 1.25e-4: its error on that oscillation
+//! is not yet in the h⁵ regime there, so that case is not used.
+mod common;
+
+use common::*;
+use quasiflex_bodies::models::PlanarBeam;
+use quasiflex_runtime::{Dopri5, Integrator, LoadProfile, LoadSet, Rk4};
+
+fn error_at_end(integ: &impl Integrator, reference: &(V, V)) -> f64 {
+    let (y, x) = init();
+    let (traj, _) = run_full(PlanarBeam, loads(), y, x, &[1.0], integ);
+    let (_, ye, xe) = traj.last().unwrap();
+    (ye - reference.0).amax().max((xe - reference.1).amax())
+}
+
+/// Spin, translation and a first-mode deflection (90 rad/s).
+fn init() -> (V, V) {
+    state([0.1, -0.2], 1.0, [0.005, 0.0, 0.0, 0.0])
+}
+
+fn loads() -> LoadSet {
+    one_load::<PlanarBeam>("torque", LoadProfile::zero())
+}
+
+/// Dormand–Prince forced to a fixed step: every step accepted, never larger than `h`.
+fn fixed_dopri5(h: f64) -> Dopri5 {
+    Dopri5 {
+        h_init: Some(h),
+        h_max: h,
+        ..Dopri5::new(1e6, 1e6)
+    }
+}
+
+fn measure(name: &str, hs: &[f64], integ: impl Fn(f64) -> Box<dyn Fn(&(V, V)) -> f64>) -> f64 {
+    let (y, x) = init();
+    let (traj, _) = run_full(
+        PlanarBeam,
+        loads(),
+        y,
+        x,
+        &[1.0],
+        &Dopri5::new(1e-13, 1e-16),
+    );
+    let reference = (traj[0].1, traj[0].2);
+    let e: Vec<f64> = hs.iter().map(|&h| integ(h)(&reference)).collect();
+    let s = slope(hs, &e);
+    let es: Vec<String> = e.iter().map(|v| format!("{v:.2e}")).collect();
+    eprintln!("{name}: h {hs:?}, errors [{}], slope {s:.3}", es.join(", "));
+    s
+}
+
+#[test]
+fn rk4_is_fourth_order() {
+    let hs = [1e-3, 5e-4, 2.5e-4, 1.25e-4];
+    let s = measure("rk4", &hs, |h| {
+        Box::new(move |r| error_at_end(&Rk4::new(h), r))
+    });
+    assert!((s - 4.0).abs() < 0.2, "slope {s}");
+}
+
+#[test]
+fn dopri5_is_fifth_order() {
+    let hs = [4e-3, 2e-3, 1e-3, 5e-4];
+    let s = measure("dopri5", &hs, |h| {
+        Box::new(move |r| error_at_end(&fixed_dopri5(h), r))
+    });
+    assert!((s - 5.0).abs() < 0.2, "slope {s}");
+}
