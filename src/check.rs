@@ -56,7 +56,9 @@ pub fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
     body.loads
         .iter()
         .map(|lp| match &lp.kind {
-            LoadPointKind::Torque(_) => PointLoad::Torque,
+            LoadPointKind::Torque { at, .. } => PointLoad::Torque {
+                dphi: at.as_ref().map(|(_, d)| d.clone()).unwrap_or_default(),
+            },
             LoadPointKind::Force { dir, x, phi, .. } => PointLoad::Force {
                 dir: match dir {
                     ForceDir::InertialX => ForceDirection::InertialX,

@@ -145,7 +145,8 @@ fn slew_end_origin_is_third_order() {
 fn slew_mass_centre() {
     let rest = |_| state([0.0, 0.0], 0.0, [0.0; 4]);
     let i_o = quasiflex_bodies::planar_beam::I_O;
-    // The torque is a rigid couple and the modes are mean-axis: nothing flexes, in either model.
+    // The couple at the hub turns the beam and, through the slopes of the antisymmetric modes
+    // there, bends it.
     let e = errors(
         PlanarBeam,
         rest,
@@ -153,9 +154,10 @@ fn slew_mass_centre() {
         6.0,
         1e-11,
     );
-    measured("slew (torque) planar_beam θ", &e.theta);
-    assert!(e.tip.iter().all(|&v| v == 0.0), "{:?}", e.tip);
-    assert!(e.theta.iter().all(|&v| v < 1e-8), "{:?}", e.theta);
+    assert!(measured("slew (torque) planar_beam θ", &e.theta) >= 2.8);
+    // Mean axes: the elastic rows of full and first order differ only by (ω² − ω0²) M q.
+    measured("slew (torque) planar_beam tip", &e.tip);
+    assert!(e.tip.iter().all(|&v| v < 1e-11), "{:?}", e.tip);
     // The tip follower force turns the beam (moment X_PUSH · F) and bends it.
     let e = errors(
         PlanarBeam,

@@ -30,7 +30,15 @@ fn generalised_forces(b: &BodyIntegrals, g: &[f64], u: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; nq];
     for (lp, &u) in b.loads.iter().zip(u) {
         match &lp.kind {
-            LoadPointKind::Torque(_) => out[2] += u,
+            LoadPointKind::Torque { at, .. } => {
+                out[2] += u;
+                // A couple at a station also turns the element: δW = τ (δθ + Σ φ_i' δq_i).
+                if let Some((_, dphi)) = at {
+                    for (o, d) in out[3..].iter_mut().zip(dphi) {
+                        *o += d * u;
+                    }
+                }
+            }
             LoadPointKind::Force { dir, x, phi, .. } => {
                 let (s, c) = g[2].sin_cos();
                 let f = match dir {

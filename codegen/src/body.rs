@@ -56,8 +56,12 @@ pub struct QuadPoint {
 /// What a declared load needs from the body.
 #[derive(Clone, Debug, PartialEq)]
 pub enum LoadPointKind {
-    /// A couple about the axis (z for planar bodies).
-    Torque(Axis),
+    /// A couple about the axis (z for planar bodies); applied at a station `Some((X, φ_i'))`
+    /// it also loads the modes through the element's rotation.
+    Torque {
+        axis: Axis,
+        at: Option<(f64, Vec<f64>)>,
+    },
     /// A point force at body coordinate `x` (X = station − x_o), with φ_i and dφ_i/dx there.
     Force {
         dir: ForceDir,
@@ -597,29 +601,34 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
 
     // Loads: kinds and stations now, mode values once the modes are normalised.
     let mut stations: Vec<Option<f64>> = Vec::with_capacity(spec.loads.len());
+    let station = |d: &mut Diags, at: &ScalarExpr| {
+        d.take(eval(at, &consts)).and_then(|s| {
+            let r = on_line(s, a, b);
+            if r.is_none() {
+                d.push(
+                    at.span(),
+                    format!("the load station {var} = {s} is not on the line {a} .. {b}"),
+                );
+            }
+            r
+        })
+    };
     for (k, l) in spec.loads.iter().enumerate() {
         if spec.loads[..k].iter().any(|o| o.name == l.name) {
             d.push(l.span, format!("load `{}` is declared twice", l.name));
         }
         match &l.kind {
-            LoadKind::Torque(axis) => {
+            LoadKind::Torque { axis, at } => {
                 if *axis != Axis::Z {
                     d.push(l.span, "a planar body takes torques about z only");
                 }
-                stations.push(None);
+                match at {
+                    None => stations.push(None),
+                    Some(at) => stations.push(station(&mut d, at)),
+                }
             }
             LoadKind::Force { at, .. } => {
-                let s = d.take(eval(at, &consts)).and_then(|s| {
-                    let r = on_line(s, a, b);
-                    if r.is_none() {
-                        d.push(
-                            at.span(),
-                            format!("the load station {var} = {s} is not on the line {a} .. {b}"),
-                        );
-                    }
-                    r
-                });
-                stations.push(s);
+                stations.push(station(&mut d, at));
             }
         }
     }
@@ -729,7 +738,10 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
                         dphi: v.dphi,
                     }
                 }
-                (LoadKind::Torque(axis), _) => LoadPointKind::Torque(*axis),
+                (LoadKind::Torque { axis, .. }, s) => LoadPointKind::Torque {
+                    axis: *axis,
+                    at: s.map(|s| (s - x_o, modes.eval(s).dphi)),
+                },
                 // Unreachable: a force without a station was reported and returned above.
                 (LoadKind::Force { dir, .. }, None) => LoadPointKind::Force {
                     dir: *dir,
@@ -1091,7 +1103,10 @@ mod tests {
         spec.loads = vec![
             LoadSpec {
                 name: "torque".into(),
-                kind: LoadKind::Torque(Axis::Z),
+                kind: LoadKind::Torque {
+                    axis: Axis::Z,
+                    at: None,
+                },
                 span: sp(),
             },
             LoadSpec {
@@ -1113,7 +1128,13 @@ mod tests {
         assert_eq!(b.hub_inertia, 0.5);
         // Φ̄_1 = 1/3 + 2·(1/4)²
         assert!((b.phi_bar[0] - (1.0 / 3.0 + 2.0 / 16.0)).abs() < tol);
-        assert_eq!(b.loads[0].kind, LoadPointKind::Torque(Axis::Z));
+        assert_eq!(
+            b.loads[0].kind,
+            LoadPointKind::Torque {
+                axis: Axis::Z,
+                at: None
+            }
+        );
         match &b.loads[1].kind {
             LoadPointKind::Force { dir, x, phi, dphi } => {
                 assert_eq!(*dir, ForceDir::BodyY);

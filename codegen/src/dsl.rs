@@ -964,7 +964,19 @@ fn parse_load(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
                 Delimiter::Parenthesis,
                 "expected `(` after `torque`, as in `torque(z)`",
             )?;
-            (LoadKind::Torque(parse_axis(&g, &["x", "y", "z"])?), None)
+            let axis = parse_axis(&g, &["x", "y", "z"])?;
+            if peek_ident(input, "at") {
+                take(input)?;
+                let var = expect_ident(input, "expected the line coordinate's name after `at`")?;
+                expect_punct(input, '=', "expected `=` after the coordinate's name")?;
+                let at = parse_expr(input, loc)?;
+                (
+                    LoadKind::Torque { axis, at: Some(at) },
+                    Some((var.to_string(), loc.span(var.span()))),
+                )
+            } else {
+                (LoadKind::Torque { axis, at: None }, None)
+            }
         }
         "force" => {
             let g = expect_group(

@@ -204,19 +204,25 @@ fn constants(m: &mut RustModule, body: &BodyIntegrals) -> Result<(), EmitError> 
         "Mode values at the line's end: tip deflection = `PHI_TIP · q`.",
     )?;
     for lp in &body.loads {
-        if let crate::body::LoadPointKind::Force { phi, x, .. } = &lp.kind {
-            let up = lp.name.to_uppercase();
-            m.const_array(
-                &format!("PHI_AT_{up}"),
-                phi,
-                &format!("Mode values at the point of load `{}`.", lp.name),
-            )?;
-            m.const_scalar(
-                &format!("X_{up}"),
-                *x,
-                &format!("Body-frame station X of load `{}`, m.", lp.name),
-            )?;
-        }
+        let up = lp.name.to_uppercase();
+        let (what, x) = match &lp.kind {
+            crate::body::LoadPointKind::Force { phi, x, .. } => {
+                let doc = format!("Mode values at the point of load `{}`.", lp.name);
+                m.const_array(&format!("PHI_AT_{up}"), phi, &doc)?;
+                ("load", *x)
+            }
+            crate::body::LoadPointKind::Torque {
+                at: Some((x, dphi)),
+                ..
+            } => {
+                let doc = format!("Mode slopes at the point of couple `{}`.", lp.name);
+                m.const_array(&format!("DPHI_AT_{up}"), dphi, &doc)?;
+                ("couple", *x)
+            }
+            crate::body::LoadPointKind::Torque { at: None, .. } => continue,
+        };
+        let doc = format!("Body-frame station X of {what} `{}`, m.", lp.name);
+        m.const_scalar(&format!("X_{up}"), x, &doc)?;
     }
     Ok(())
 }
@@ -250,7 +256,7 @@ pub fn emit_planar(
     let mut extra: BTreeMap<String, f64> = BTreeMap::new();
     for bc in &model.consts {
         let table = &bc.table;
-        let is_load_table = table.starts_with("PHI_AT_");
+        let is_load_table = table.starts_with("PHI_AT_") || table.starts_with("DPHI_AT_");
         let path: TokenStream = if standard.contains(&table.as_str()) || is_load_table {
             let t = format_ident!("{}", table);
             let idx: Vec<Literal> = bc.index.iter().map(|&i| lit(i)).collect();

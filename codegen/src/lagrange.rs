@@ -301,14 +301,22 @@ pub fn derive_planar(
     for (k, lp) in body.loads.iter().enumerate() {
         let u = a.sym(load_syms[k]);
         match &lp.kind {
-            LoadPointKind::Torque(axis) => {
+            LoadPointKind::Torque { axis, at } => {
                 if *axis != Axis::Z {
                     return Err(format!(
                         "load `{}`: planar bodies take torques about z only",
                         lp.name
                     ));
                 }
+                // Virtual power τ (ω + Σ φ_i'(x_P) p_i): the frame's rotation plus, for a
+                // couple applied at a station, the element's slope rotation (THEORY 3.2).
                 gen_quasi[2] = a.add2(gen_quasi[2], u);
+                for (i, g) in couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u)
+                    .into_iter()
+                    .enumerate()
+                {
+                    gen_quasi[3 + i] = a.add2(gen_quasi[3 + i], g);
+                }
             }
             LoadPointKind::Force {
                 dir, x: xs, phi, ..
@@ -438,7 +446,15 @@ pub fn derive_planar(
     for (k, lp) in body.loads.iter().enumerate() {
         let u = a.sym(load_syms[k]);
         match &lp.kind {
-            LoadPointKind::Torque(_) => gen_in[2] = a.add2(gen_in[2], u),
+            LoadPointKind::Torque { at, .. } => {
+                gen_in[2] = a.add2(gen_in[2], u);
+                for (i, g) in couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u)
+                    .into_iter()
+                    .enumerate()
+                {
+                    gen_in[3 + i] = a.add2(gen_in[3 + i], g);
+                }
+            }
             LoadPointKind::Force {
                 dir, x: xs, phi, ..
             } => {
@@ -576,6 +592,28 @@ pub fn derive_planar(
         energies,
         momentum,
     })
+}
+
+/// Modal loads `φ_i'(x_P) τ` of a couple applied at a station (none for a couple on the body
+/// as a whole).
+fn couple_modal_load(
+    a: &mut Arena,
+    c: &mut Consts,
+    name: &str,
+    at: Option<&(f64, Vec<f64>)>,
+    u: Id,
+) -> Vec<Id> {
+    let Some((_, dphi)) = at else {
+        return Vec::new();
+    };
+    let table = format!("DPHI_AT_{}", name.to_uppercase());
+    dphi.iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let k = c.get(a, &table, &[i], v);
+            a.mul2(k, u)
+        })
+        .collect()
 }
 
 fn dot(a: &mut Arena, xs: &[Id], ys: &[Id]) -> Id {

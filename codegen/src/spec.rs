@@ -159,8 +159,10 @@ pub enum ForceDir {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum LoadKind {
-    /// A couple about the given axis acting on the body as a whole.
-    Torque(Axis),
+    /// A couple about `axis`: on the body as a whole (`at: None`, no modal load), or applied at
+    /// the material station `at`, where it also does work on the local rotation of the
+    /// element (THEORY 3.2: `Q_i = φ_i'(x_P) τ` for in-plane bending).
+    Torque { axis: Axis, at: Option<ScalarExpr> },
     /// A point force at the material station `at` (line coordinate).
     Force { dir: ForceDir, at: ScalarExpr },
 }

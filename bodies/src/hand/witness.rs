@@ -108,8 +108,9 @@ pub enum ForceDirection {
 /// A declared load, as the hand derivation needs it.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PointLoad {
-    /// A couple about z on the body as a whole.
-    Torque,
+    /// A couple about z: on the body as a whole (`dphi` empty), or applied at a station where
+    /// the mode slopes are `dphi` (it then also does work on the element's rotation).
+    Torque { dphi: Vec<f64> },
     /// A point force at body station `x` where the modes take the values `phi`.
     Force {
         dir: ForceDirection,
@@ -119,7 +120,7 @@ pub enum PointLoad {
 }
 
 /// Generalised loads of unit-free magnitudes `u` (THEORY 3.2 and 5.4), in the convention of
-/// [`PlanarLoads`]: a torque adds to `M_o0`; a force of fixed inertial direction gives
+/// [`PlanarLoads`]: a torque adds to `M_o0` (and, applied at a station, `φ'(x_P) τ` to `Q0`); a force of fixed inertial direction gives
 /// `M̄_o0 = x_P f∥`, `M̃_o0 = φ_P f∥`, `Q̄ = φ_Pᵀ f∥` (f∥ its component along body x); a
 /// follower force turns with θ (first-order `F_x1`, `F_y1`) and, along body x, changes its
 /// lever arm with the deflection (`M̃_o0 = φ_P f_bx`).
@@ -134,7 +135,12 @@ pub fn planar_loads(
     let (sn, cs) = theta0.sin_cos();
     for (load, &u) in loads.iter().zip(u) {
         match load {
-            PointLoad::Torque => l.mo0 += u,
+            PointLoad::Torque { dphi } => {
+                l.mo0 += u;
+                for (q, s) in l.q0.iter_mut().zip(dphi) {
+                    *q += s * u;
+                }
+            }
             PointLoad::Force { dir, x, phi } => {
                 let (fx, fy) = match dir {
                     ForceDirection::InertialX => (u, 0.0),

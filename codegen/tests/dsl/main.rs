@@ -80,7 +80,13 @@ fn shipped_planar_beam() {
     assert_eq!(spec.hub, None);
     assert_eq!(spec.loads.len(), 2);
     assert_eq!(spec.loads[0].name, "torque");
-    assert_eq!(spec.loads[0].kind, LoadKind::Torque(Axis::Z));
+    match &spec.loads[0].kind {
+        LoadKind::Torque { axis, at: Some(at) } => {
+            assert_eq!(*axis, Axis::Z);
+            assert_eq!(show(at), "0");
+        }
+        k => panic!("expected a couple at a station, got {k:?}"),
+    }
     assert_eq!(spec.loads[1].name, "push");
     match &spec.loads[1].kind {
         LoadKind::Force { dir, at } => {
