@@ -1,0 +1,114 @@
+//! Generated, hand-derived and run-time-assembled models agree at random states: the hand and
+//! the assembled model are a third and fourth independent check of the generated terms
+//! (THEORY 7.4), on a body without mean axes where every (S2) term is non-zero.
+
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use quasiflex_bench::assembled::Assembled;
+use quasiflex_bench::generated::{beam_1, beam_4, beam_16};
+use quasiflex_bench::hand::Hand;
+use quasiflex_bench::{BeamIntegrals, SplitMix, full_rhs, sample_state};
+use quasiflex_runtime::model::FullModel;
+
+const STATES: usize = 200;
+/// Relative to the largest entry of the compared quantity.
+const TOL: f64 = 1e-12;
+
+fn rel(a: &[f64], b: &[f64]) -> f64 {
+    let scale = a
+        .iter()
+        .fold(0.0_f64, |s, v| s.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    a.iter()
+        .zip(b)
+        .fold(0.0_f64, |s, (x, y)| s.max((x - y).abs()))
+        / scale
+}
+
+/// Worst relative disagreements (mass, forcing, ẋ) over `STATES` random states, each pair of
+/// models compared with the generated one.
+fn check<const N: usize, const NQ: usize>(
+    generated: &impl FullModel<NQ, NQ>,
+    b: &BeamIntegrals<N>,
+) -> [f64; 3] {
+    let hand = Hand::<N, NQ>::new(b);
+    let asm = Assembled::new(b);
+    let mut ws = asm.workspace();
+    let mut rng = SplitMix::new(0x5eed + N as u64);
+    let mut worst = [0.0_f64; 3];
+    for _ in 0..STATES {
+        let (y, x, u) = sample_state::<NQ>(&mut rng);
+        let (mut mg, mut mh) = (SMatrix::<f64, NQ, NQ>::zeros(), SMatrix::zeros());
+        generated.mass_matrix(&y, &mut mg);
+        hand.mass_matrix(&y, &mut mh);
+        let (mut fg, mut fh) = (SVector::<f64, NQ>::zeros(), SVector::zeros());
+        generated.forcing(&y, &x, &u, &mut fg);
+        hand.forcing(&y, &x, &u, &mut fh);
+
+        let (yd, xd) = (
+            DVector::from_column_slice(y.as_slice()),
+            DVector::from_column_slice(x.as_slice()),
+        );
+        let mut ma = DMatrix::zeros(NQ, NQ);
+        let mut mq = DVector::zeros(N);
+        asm.mass_matrix(&yd, &mut ma, &mut mq);
+        let mut fa = DVector::zeros(NQ);
+        asm.forcing(&yd, &xd, &u, &mut fa, &mut mq);
+        let mut xa = DVector::zeros(NQ);
+        assert!(asm.rhs_into(&mut ws, &yd, &xd, &u, &mut xa));
+        assert_eq!(asm.rhs(&yd, &xd, &u).unwrap(), xa);
+
+        let xg = full_rhs(generated, &y, &x, &u).unwrap();
+        let xh = full_rhs(&hand, &y, &x, &u).unwrap();
+        let pairs = [
+            (mg.as_slice(), mh.as_slice(), ma.as_slice()),
+            (fg.as_slice(), fh.as_slice(), fa.as_slice()),
+            (xg.as_slice(), xh.as_slice(), xa.as_slice()),
+        ];
+        for (w, (g, h, a)) in worst.iter_mut().zip(pairs) {
+            *w = w.max(rel(g, h)).max(rel(g, a));
+        }
+        // The energy and momentum of the hand model against the generated ones, too.
+        let (eg, eh) = (generated.energy(&y, &x), hand.energy(&y, &x));
+        assert!((eg - eh).abs() <= TOL * eg.abs(), "energy {eg} vs {eh}");
+        let (pg, ph) = (generated.momentum(&y, &x), hand.momentum(&y, &x));
+        let (gl, hl) = (
+            [pg.linear, pg.angular].concat(),
+            [ph.linear, ph.angular].concat(),
+        );
+        assert!(rel(&gl, &hl) <= TOL, "momentum {pg:?} vs {ph:?}");
+    }
+    eprintln!(
+        "n = {N}: worst relative difference mass {:.1e}, forcing {:.1e}, rhs {:.1e}",
+        worst[0], worst[1], worst[2]
+    );
+    worst
+}
+
+fn assert_agree(n: usize, worst: [f64; 3]) {
+    for (what, w) in ["mass matrix", "forcing", "rhs ẋ"].iter().zip(worst) {
+        assert!(w <= TOL, "n = {n}: {what} differs by {w:e} (relative)");
+    }
+}
+
+#[test]
+fn one_mode() {
+    assert_agree(1, check::<1, 4>(&beam_1::Model, &beam_1::integrals()));
+}
+
+#[test]
+fn four_modes() {
+    assert_agree(4, check::<4, 7>(&beam_4::Model, &beam_4::integrals()));
+}
+
+#[test]
+fn sixteen_modes() {
+    assert_agree(16, check::<16, 19>(&beam_16::Model, &beam_16::integrals()));
+}
+
+/// The models really are exercised off mean axes: S_o, Φ̄, Φ̃ are all non-zero.
+#[test]
+fn body_has_no_mean_axes() {
+    let b = beam_4::integrals();
+    assert!(b.s_o.abs() > 1.0);
+    assert!(b.phi_bar.iter().chain(&b.phi_tilde).all(|v| v.abs() > 1e-3));
+}
