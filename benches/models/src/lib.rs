@@ -160,6 +160,25 @@ pub fn full_rhs<const NQ: usize, M: FullModel<NQ, NQ>>(
     Some(f)
 }
 
+/// [`full_rhs`] with nalgebra's fixed-size Cholesky called directly, without the runtime's
+/// finiteness and symmetry checks: the same pipeline as [`assembled::Assembled::rhs_into`],
+/// so that comparison measures the terms and the storage, not the checks.
+/// `None` if `M(y)` is not positive definite.
+#[inline]
+pub fn full_rhs_cholesky<const NQ: usize, M: FullModel<NQ, NQ>>(
+    model: &M,
+    y: &SVector<f64, NQ>,
+    x: &SVector<f64, NQ>,
+    u: &[f64],
+) -> Option<SVector<f64, NQ>> {
+    let mut m = SMatrix::<f64, NQ, NQ>::zeros();
+    model.mass_matrix(y, &mut m);
+    let mut f = SVector::<f64, NQ>::zeros();
+    model.forcing(y, x, u, &mut f);
+    m.cholesky()?.solve_mut(&mut f);
+    Some(f)
+}
+
 /// A small deterministic generator (splitmix64) for reproducible test and benchmark states;
 /// avoids a dependency for a few random numbers.
 #[derive(Debug, Clone)]

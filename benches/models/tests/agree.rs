@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use quasiflex_bench::assembled::Assembled;
 use quasiflex_bench::generated::{beam_1, beam_4, beam_16};
 use quasiflex_bench::hand::Hand;
-use quasiflex_bench::{BeamIntegrals, SplitMix, full_rhs, sample_state};
+use quasiflex_bench::{BeamIntegrals, SplitMix, full_rhs, full_rhs_cholesky, sample_state};
 use quasiflex_runtime::model::FullModel;
 
 const STATES: usize = 200;
@@ -59,6 +59,11 @@ fn check<const N: usize, const NQ: usize>(
 
         let xg = full_rhs(generated, &y, &x, &u).unwrap();
         let xh = full_rhs(&hand, &y, &x, &u).unwrap();
+        let xc = full_rhs_cholesky(generated, &y, &x, &u).unwrap();
+        assert!(
+            rel(xg.as_slice(), xc.as_slice()) <= TOL,
+            "plain Cholesky path"
+        );
         let pairs = [
             (mg.as_slice(), mh.as_slice(), ma.as_slice()),
             (fg.as_slice(), fh.as_slice(), fa.as_slice()),

@@ -1,0 +1,71 @@
+//! Calls one n = 16 right-hand side 10 000 times, for instruction counts that do not depend on
+//! the machine's load: `valgrind --tool=callgrind target/release/examples/count <variant>`,
+//! minus the `none` baseline, divided by 10 000. Variants: none, generated, generated_chol,
+//! hand, hand_chol, assembled, generated_mass, hand_mass, factor_solve, cholesky_solve.
+
+use nalgebra::{DVector, SMatrix, SVector};
+use quasiflex_bench::assembled::Assembled;
+use quasiflex_bench::generated::beam_16 as g;
+use quasiflex_bench::hand::Hand;
+use quasiflex_bench::{SplitMix, full_rhs, full_rhs_cholesky, sample_state};
+use quasiflex_runtime::linalg::Factorization;
+use quasiflex_runtime::model::FullModel;
+use std::hint::black_box;
+
+const CALLS: usize = 10_000;
+
+fn main() {
+    let variant = std::env::args().nth(1).unwrap_or_else(|| "none".into());
+    let (y, x, u) = sample_state::<19>(&mut SplitMix::new(2024));
+    let hand = Hand::<16, 19>::new(&g::integrals());
+    let asm = Assembled::new(&g::integrals());
+    let mut ws = asm.workspace();
+    let (yd, xd) = (
+        DVector::from_column_slice(y.as_slice()),
+        DVector::from_column_slice(x.as_slice()),
+    );
+    let mut xdot = DVector::zeros(19);
+    let mut m0 = SMatrix::<f64, 19, 19>::zeros();
+    g::full_mass(&y, &mut m0);
+    let mut f0 = SVector::<f64, 19>::zeros();
+    g::full_forcing(&y, &x, &u, &mut f0);
+    let mut acc = 0.0;
+    for _ in 0..CALLS {
+        let (y, x, u) = (black_box(&y), black_box(&x), black_box(&u[..]));
+        acc += match variant.as_str() {
+            "none" => 0.0,
+            "generated" => full_rhs(&g::Model, y, x, u).unwrap()[2],
+            "generated_chol" => full_rhs_cholesky(&g::Model, y, x, u).unwrap()[2],
+            "hand" => full_rhs(&hand, y, x, u).unwrap()[2],
+            "hand_chol" => full_rhs_cholesky(&hand, y, x, u).unwrap()[2],
+            "assembled" => {
+                asm.rhs_into(&mut ws, black_box(&yd), black_box(&xd), u, &mut xdot);
+                xdot[2]
+            }
+            "generated_mass" => {
+                let mut m = SMatrix::<f64, 19, 19>::zeros();
+                g::full_mass(y, &mut m);
+                black_box(&m)[(2, 2)]
+            }
+            "hand_mass" => {
+                let mut m = SMatrix::<f64, 19, 19>::zeros();
+                hand.mass_matrix(y, &mut m);
+                black_box(&m)[(2, 2)]
+            }
+            "factor_solve" => {
+                let mut z = *black_box(&f0);
+                Factorization::new(*black_box(&m0))
+                    .unwrap()
+                    .solve_mut(&mut z);
+                z[2]
+            }
+            "cholesky_solve" => {
+                let mut z = *black_box(&f0);
+                black_box(&m0).cholesky().unwrap().solve_mut(&mut z);
+                z[2]
+            }
+            other => panic!("unknown variant {other}"),
+        };
+    }
+    println!("{variant}: {acc}");
+}
