@@ -3,7 +3,8 @@
 //!
 //! Every non-leaf node used more than once in a function becomes one `let` (the arena's
 //! hash-consing has already found the sharing), structural zeros are never written except
-//! by one `fill(0.0)`, all-constant matrices become `const` items, and literals print with
+//! by starting from zeros or from a `const` of the output's state-free entries (all-constant
+//! matrices are just that `const`), and literals print with
 //! exact round trip. The file is assembled with `quote`, formatted with `prettyplease`, and
 //! is deterministic byte for byte: every order comes from node ids or declaration order.
 
@@ -333,22 +334,27 @@ impl<'a> FnEmitter<'a> {
         let fname = format_ident!("{}", self.spec.name);
         let doc = &self.spec.doc;
 
-        // Roots: every non-zero entry of every output not turned into a const.
-        let mut const_outputs: Vec<bool> = Vec::new();
+        // Entries are state-free (numbers, named body constants and arithmetic, no calls:
+        // the compiler can evaluate them in a `const`) or state-dependent; only the latter are
+        // computed in the body, so only they are roots.
+        let mut free_masks: Vec<Vec<bool>> = Vec::new();
         let mut roots = Vec::new();
         for o in &self.spec.outputs {
-            // State-free: only numbers, named body constants and arithmetic (no calls), so
-            // the whole output can be a `const` item evaluated by the compiler.
-            let all_numeric = matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_))
-                && a.reachable(&o.entries).iter().all(|&id| match a.node(id) {
-                    Node::Call(..) => false,
-                    Node::Sym(s) => self.const_paths.contains_key(s),
-                    _ => true,
-                });
-            const_outputs.push(all_numeric);
-            if !all_numeric {
-                roots.extend(o.entries.iter().copied().filter(|&e| !a.is_zero(e)));
-            }
+            let mask: Vec<bool> = o
+                .entries
+                .iter()
+                .map(|&e| {
+                    matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_)) && self.state_free(e)
+                })
+                .collect();
+            roots.extend(
+                o.entries
+                    .iter()
+                    .zip(&mask)
+                    .filter(|(e, f)| !**f && !a.is_zero(**e))
+                    .map(|(e, _)| *e),
+            );
+            free_masks.push(mask);
         }
 
         // Use counts over the DAG (a square or cube counts its base twice or thrice, since it
@@ -431,7 +437,7 @@ impl<'a> FnEmitter<'a> {
 
         // Outputs.
         let mut ret = None;
-        for (o, &is_const) in self.spec.outputs.iter().zip(&const_outputs) {
+        for (o, mask) in self.spec.outputs.iter().zip(&free_masks) {
             let on = format_ident!("{}", o.name);
             let ty = shape_type(o.shape);
             match o.shape {
@@ -445,41 +451,61 @@ impl<'a> FnEmitter<'a> {
                         Shape::Matrix(_, c) => c,
                         _ => 1,
                     };
-                    if is_const {
+                    let all_free = mask.iter().all(|&f| f);
+                    let base_nonzero = o
+                        .entries
+                        .iter()
+                        .zip(mask)
+                        .any(|(&e, &f)| f && !a.is_zero(e));
+                    if base_nonzero {
+                        // One copy of a `const` replaces zero-filling and constant writes.
+                        let suffix = if all_free { "" } else { "_BASE" };
                         let cname = format_ident!(
-                            "{}_{}",
+                            "{}_{}{}",
                             self.spec.name.to_uppercase(),
-                            o.name.to_uppercase()
+                            o.name.to_uppercase(),
+                            suffix
                         );
                         let rows = o.entries.len() / cols;
                         let mut columns = Vec::new();
                         for c in 0..cols {
                             let mut col = Vec::new();
                             for r in 0..rows {
-                                let saved = std::mem::take(&mut self.names);
-                                let e = self.expr(o.entries[r * cols + c], 0);
-                                self.names = saved;
-                                col.push(e?);
+                                let k = r * cols + c;
+                                if mask[k] {
+                                    let saved = std::mem::take(&mut self.names);
+                                    let e = self.expr(o.entries[k], 0);
+                                    self.names = saved;
+                                    col.push(e?);
+                                } else {
+                                    col.push(quote!(0.0));
+                                }
                             }
                             columns.push(quote!([#(#col),*]));
                         }
                         let tpath = shape_path(o.shape);
-                        let cdoc = format!(
-                            "The constant `{}` output of [`{}`].",
-                            o.name, self.spec.name
-                        );
+                        let cdoc = if all_free {
+                            format!(
+                                "The constant `{}` output of [`{}`].",
+                                o.name, self.spec.name
+                            )
+                        } else {
+                            format!(
+                                "The state-free entries of the `{}` output of [`{}`] (the others are 0 here and written by the function).",
+                                o.name, self.spec.name
+                            )
+                        };
                         items.push(quote! {
                             #[doc = #cdoc]
                             pub const #cname: #ty = #tpath::from_array_storage(nalgebra::ArrayStorage([#(#columns),*]));
                         });
                         body.push(quote!(*#on = #cname;));
-                        continue;
-                    }
-                    if o.entries.iter().any(|&e| a.is_zero(e)) {
-                        body.push(quote!(#on.fill(0.0);));
+                    } else if o.entries.iter().any(|&e| a.is_zero(e)) {
+                        let tpath = shape_path(o.shape);
+                        body.push(quote!(*#on = #tpath::zeros();));
                     }
                     for (k, &e) in o.entries.iter().enumerate() {
-                        if a.is_zero(e) {
+                        if mask[k] || a.is_zero(e) {
                             continue;
                         }
                         let v = self.expr(e, 0)?;
@@ -519,6 +545,16 @@ impl<'a> FnEmitter<'a> {
                 #(#body)*
                 #tail
             }
+        })
+    }
+
+    /// Whether `e` can be evaluated by the compiler: no calls, only constant symbols.
+    fn state_free(&self, e: Id) -> bool {
+        let a = self.arena;
+        a.reachable(&[e]).iter().all(|&id| match a.node(id) {
+            Node::Call(..) => false,
+            Node::Sym(s) => self.const_paths.contains_key(s),
+            _ => true,
         })
     }
 
@@ -753,7 +789,10 @@ mod tests {
             .unwrap();
         let text = m.render().unwrap();
         assert!(text.contains("let t0 = (x + y).sin();"), "{text}");
-        assert!(text.contains("out.fill(0.0);"), "{text}");
+        assert!(
+            text.contains("*out = SVector::<f64, 3>::zeros();"),
+            "{text}"
+        );
         assert!(!text.contains("out[1]"), "{text}");
         assert_eq!(ops.calls, 1);
         assert_eq!(ops.lets, 1);

@@ -132,7 +132,7 @@ where
         let mut f = SVector::<f64, NX>::zeros();
         self.model.forcing(&y, &x, &self.u, &mut f);
         self.factorizations += 1;
-        let fac = Factorization::new(m).ok_or(RhsError::SingularMassMatrix)?;
+        let fac = Factorization::symmetric(m).ok_or(RhsError::SingularMassMatrix)?;
         if !fac.solve_mut(&mut f) {
             return Err(RhsError::SingularMassMatrix);
         }

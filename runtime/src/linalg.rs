@@ -106,6 +106,33 @@ impl<const N: usize> Factorization<N> {
         Lu::new(a).map(Self::Lu)
     }
 
+    /// The hot-path form of [`Factorization::new`] for a matrix known to be symmetric (every
+    /// mass matrix is: the Hessian of `T`). Cholesky reads only the lower triangle, so symmetry
+    /// and scale are not re-scanned: those scans cost more than the factorisation itself at
+    /// n = 16 (`docs/BENCHMARKS.md`). Debug builds still assert symmetry. Non-finite input
+    /// gives a non-positive or non-finite pivot and falls to LU, whose pivot test refuses it.
+    pub fn symmetric(a: SMatrix<f64, N, N>) -> Option<Self> {
+        debug_assert!(
+            {
+                let scale = a.iter().fold(0.0_f64, |s, v| s.max(v.abs()));
+                let asym = (a - a.transpose())
+                    .iter()
+                    .fold(0.0_f64, |s, v| s.max(v.abs()));
+                !(asym > SYMMETRY_TOL * scale)
+            },
+            "Factorization::symmetric wants a symmetric matrix"
+        );
+        if let Some(c) = a.cholesky()
+            && c.l_dirty()
+                .diagonal()
+                .iter()
+                .all(|d| d.is_finite() && *d > 0.0)
+        {
+            return Some(Self::Cholesky(c));
+        }
+        Lu::new(a).map(Self::Lu)
+    }
+
     /// Overwrite `b` with `A⁻¹ b`. Always `true` (kept fallible for other factorisations).
     pub fn solve_mut(&self, b: &mut SVector<f64, N>) -> bool {
         match self {
@@ -189,6 +216,18 @@ mod tests {
         let mut n = Matrix3::<f64>::identity();
         n[(1, 1)] = f64::NAN;
         assert!(Factorization::new(n).is_none());
+        // The hot-path constructor refuses the same symmetric inputs.
+        let s = Matrix3::new(1.0, 2.0, 0.0, 2.0, 4.0, 0.0, 0.0, 0.0, 1.0);
+        assert!(Factorization::symmetric(s).is_none());
+        assert!(Factorization::symmetric(Matrix3::<f64>::zeros()).is_none());
+        assert!(Factorization::symmetric(n).is_none());
+        let spd = Matrix3::new(4.0, 1.0, 0.0, 1.0, 3.0, 0.5, 0.0, 0.5, 2.0);
+        let f = Factorization::symmetric(spd).unwrap();
+        assert!(f.is_cholesky());
+        let mut b = nalgebra::Vector3::new(1.0, -2.0, 0.5);
+        let want = spd.lu().solve(&b).unwrap();
+        f.solve_mut(&mut b);
+        assert!((b - want).amax() < 1e-14);
     }
 }
 

@@ -182,7 +182,7 @@ macro_rules! per_n {
                     });
                 }
 
-                /// `Factorization::new` (finiteness and symmetry checks, Cholesky) and the solve,
+                /// `Factorization::symmetric` (Cholesky, LU fallback) and the solve,
                 /// on the generated `M` and `f`: the part no model's terms can change.
                 #[divan::bench]
                 fn factor_solve(b: Bencher) {
@@ -193,7 +193,7 @@ macro_rules! per_n {
                     g::full_forcing(&y, &x, &u, &mut f);
                     b.bench_local(|| {
                         let mut z = *black_box(&f);
-                        Factorization::new(*black_box(&m)).map(|fa| {
+                        Factorization::symmetric(*black_box(&m)).map(|fa| {
                             fa.solve_mut(&mut z);
                             z
                         })

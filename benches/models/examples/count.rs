@@ -54,7 +54,7 @@ fn main() {
             }
             "factor_solve" => {
                 let mut z = *black_box(&f0);
-                Factorization::new(*black_box(&m0))
+                Factorization::symmetric(*black_box(&m0))
                     .unwrap()
                     .solve_mut(&mut z);
                 z[2]

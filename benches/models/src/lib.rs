@@ -156,7 +156,7 @@ pub fn full_rhs<const NQ: usize, M: FullModel<NQ, NQ>>(
     model.mass_matrix(y, &mut m);
     let mut f = SVector::<f64, NQ>::zeros();
     model.forcing(y, x, u, &mut f);
-    Factorization::new(m)?.solve_mut(&mut f);
+    Factorization::symmetric(m)?.solve_mut(&mut f);
     Some(f)
 }
 
