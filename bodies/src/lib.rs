@@ -30,3 +30,24 @@ generated_module!(
     planar_beam_end,
     "planar_beam_end.rs"
 );
+
+/// Mode-count variants of the shipped bodies (`Builder::body_with_modes`), same declarations.
+macro_rules! variants {
+    ($($name:ident, $file:literal;)+) => {
+        $(generated_module!(
+            #[doc = concat!("Generated from a shipped body with another mode count (`", $file, "`).")]
+            $name,
+            $file
+        );)+
+    };
+}
+
+variants! {
+    planar_beam_n1, "planar_beam_n1.rs";
+    planar_beam_n2, "planar_beam_n2.rs";
+    planar_beam_n8, "planar_beam_n8.rs";
+    planar_beam_n16, "planar_beam_n16.rs";
+    planar_beam_end_n1, "planar_beam_end_n1.rs";
+    planar_beam_end_n2, "planar_beam_end_n2.rs";
+    planar_beam_end_n8, "planar_beam_end_n8.rs";
+}

@@ -420,6 +420,13 @@ macro_rules! planar_bodies {
 planar_bodies! {
     PlanarBeam, PlanarBeamInertial, planar_beam;
     PlanarBeamEnd, PlanarBeamEndInertial, planar_beam_end;
+    PlanarBeamN1, PlanarBeamN1Inertial, planar_beam_n1;
+    PlanarBeamN2, PlanarBeamN2Inertial, planar_beam_n2;
+    PlanarBeamN8, PlanarBeamN8Inertial, planar_beam_n8;
+    PlanarBeamN16, PlanarBeamN16Inertial, planar_beam_n16;
+    PlanarBeamEndN1, PlanarBeamEndN1Inertial, planar_beam_end_n1;
+    PlanarBeamEndN2, PlanarBeamEndN2Inertial, planar_beam_end_n2;
+    PlanarBeamEndN8, PlanarBeamEndN8Inertial, planar_beam_end_n8;
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 
 use crate::emit::OpCount;
 use crate::error::SourceError;
-use crate::spec::Motion;
+use crate::spec::{Family, Motion};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -52,7 +52,7 @@ pub struct Generated {
 /// Configures and runs generation.
 #[derive(Clone, Debug, Default)]
 pub struct Builder {
-    bodies: Vec<PathBuf>,
+    bodies: Vec<(PathBuf, Option<usize>)>,
     out_dir: Option<PathBuf>,
     cargo_metadata: bool,
 }
@@ -70,7 +70,18 @@ impl Builder {
     /// Adds one `.body` file. Paths are used as given (relative paths keep generated headers
     /// free of machine-specific prefixes).
     pub fn body(mut self, path: impl Into<PathBuf>) -> Self {
-        self.bodies.push(path.into());
+        self.bodies.push((path.into(), None));
+        self
+    }
+
+    /// Adds the body of `path` once per mode count in `modes`, as modules `<stem>_n<k>`: the
+    /// same declaration with its field's mode count replaced (for convergence studies and
+    /// benchmarks over the number of modes).
+    pub fn body_with_modes(mut self, path: impl Into<PathBuf>, modes: &[usize]) -> Self {
+        let path = path.into();
+        for &k in modes {
+            self.bodies.push((path.clone(), Some(k)));
+        }
         self
     }
 
@@ -93,7 +104,7 @@ impl Builder {
             }
         }
         found.sort();
-        self.bodies.extend(found);
+        self.bodies.extend(found.into_iter().map(|p| (p, None)));
         Ok(self)
     }
 
@@ -122,7 +133,7 @@ impl Builder {
             source,
         })?;
         let mut out = Vec::with_capacity(self.bodies.len());
-        for path in &self.bodies {
+        for (path, modes) in &self.bodies {
             if self.cargo_metadata {
                 println!("cargo:rerun-if-changed={}", path.display());
             }
@@ -131,8 +142,11 @@ impl Builder {
                 path: path.clone(),
                 source,
             })?;
-            let (code, ops) = generate_source(path, &source)?;
-            let module = module_name(path);
+            let (code, ops) = generate_with_modes(path, &source, *modes)?;
+            let module = match modes {
+                Some(k) => format!("{}_n{k}", module_name(path)),
+                None => module_name(path),
+            };
             let target = out_dir.join(format!("{module}.rs"));
             let written = write_if_changed(&target, &code)?;
             out.push(Generated {
@@ -167,7 +181,25 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 
 /// Parses, integrates, derives and emits one body's source. Returns the file text.
 pub fn generate_source(path: &Path, source: &str) -> Result<(String, OpCount), BuildError> {
-    let spec = crate::dsl::parse_body(path, source)?;
+    generate_with_modes(path, source, None)
+}
+
+/// [`generate_source`] with the field's mode count replaced by `modes` when given.
+pub fn generate_with_modes(
+    path: &Path,
+    source: &str,
+    modes: Option<usize>,
+) -> Result<(String, OpCount), BuildError> {
+    let mut spec = crate::dsl::parse_body(path, source)?;
+    if let Some(k) = modes {
+        for f in &mut spec.fields {
+            f.family = match f.family {
+                Family::FreeFreeBeam { .. } => Family::FreeFreeBeam { modes: k },
+                Family::ClampedFreeBeam { .. } => Family::ClampedFreeBeam { modes: k },
+                Family::Polynomial { .. } => Family::Polynomial { modes: k },
+            };
+        }
+    }
     if spec.motion != Motion::Planar {
         return Err(SourceError::single(
             path,
@@ -193,9 +225,14 @@ pub fn generate_source(path: &Path, source: &str) -> Result<(String, OpCount), B
             fnv1a(source.as_bytes())
         ),
         format!(
-            "Body `{}`: {} elastic modes, {} loads.",
+            "Body `{}`: {} elastic modes{}, {} loads.",
             spec.name,
             body.n_modes,
+            if modes.is_some() {
+                " (mode count set by the build script)"
+            } else {
+                ""
+            },
             load_names.len()
         ),
     ];

@@ -19,4 +19,6 @@ pub mod quadrature;
 pub mod samples;
 pub mod spec;
 
-pub use builder::{BuildError, Builder, Generated, generate_source, module_name};
+pub use builder::{
+    BuildError, Builder, Generated, generate_source, generate_with_modes, module_name,
+};
