@@ -106,6 +106,15 @@ macro_rules! planar_body {
             ) {
                 crate::$module::full_forcing(y, x, u, f);
             }
+            fn accelerations(
+                &self,
+                y: &SVector<f64, { crate::$module::NQ }>,
+                x: &SVector<f64, { crate::$module::NQ }>,
+                u: &[f64],
+                xdot: &mut SVector<f64, { crate::$module::NQ }>,
+            ) -> Option<bool> {
+                Some(crate::$module::full_accel(y, x, u, xdot))
+            }
             fn energy(
                 &self,
                 y: &SVector<f64, { crate::$module::NQ }>,

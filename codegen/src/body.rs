@@ -395,7 +395,7 @@ fn strain_hessian(
 
 /// Cholesky factorisation A = LLᵀ of a symmetric matrix; None when a pivot falls below
 /// `PIVOT_TOL` times its diagonal entry (not positive definite to working accuracy).
-fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
+pub(crate) fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     let n = a.len();
     let mut l = vec![vec![0.0; n]; n];
     for j in 0..n {

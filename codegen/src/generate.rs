@@ -176,6 +176,62 @@ impl Ctx<'_> {
     }
 }
 
+/// `full_schur` (the expressions of the block elimination) and `full_accel`, the solve that
+/// uses it: see [`crate::lagrange::SchurSolve`].
+fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), EmitError> {
+    let q = &cx.model.quasi;
+    let n = cx.model.n_modes;
+    let nq = cx.model.nq();
+    let (y, x) = (vec_arg("y", &q.syms.y), vec_arg("x", &q.syms.x));
+    let u = cx.u.clone();
+    cx.f(
+        "full_schur",
+        "Block elimination of `M(y) ẋ = f` (quasi-coordinates): the 3×3 Schur complement `s`, \
+         its right side `g` and `h = M_qq⁻¹ f_e`, with `M_qq⁻¹` and the coupling folded in at \
+         build time (see [`full_accel`]).",
+        vec![y, x, u],
+        vec![
+            Ctx::mat("s", 3, 3, &sc.s),
+            Ctx::vecout("g", &sc.g),
+            Ctx::vecout("h", &sc.h),
+        ],
+    )?;
+    let rows: Vec<Vec<f64>> = sc.c1.iter().map(|r| r.to_vec()).collect();
+    cx.module.const_table(
+        "SCHUR_C1",
+        &rows,
+        "`C1 = M_qq⁻¹ M_reᵀ` (n×3): the elastic accelerations are `h − C1 a` for the rigid ones `a`.",
+    )?;
+    let (n_l, nq_l) = (lit(n), lit(nq));
+    cx.module.item(quote! {
+        /// Full model (quasi-coordinates): `ẋ = M(y)⁻¹ f(y, x, u)` by block elimination. The
+        /// elastic block `M_qq` and the rigid–elastic coupling are constant, so their inverse
+        /// and products were computed when this file was generated and only a 3×3 Schur
+        /// complement is factored per call: O(n) work instead of a dense (3+n)² solve.
+        /// Returns `false` (and leaves `xdot` unspecified) if that complement is not positive
+        /// definite.
+        #[inline]
+        pub fn full_accel(y: &SVector<f64, #nq_l>, x: &SVector<f64, #nq_l>, u: &[f64], xdot: &mut SVector<f64, #nq_l>) -> bool {
+            let mut s = SMatrix::<f64, 3, 3>::zeros();
+            let mut g = SVector::<f64, 3>::zeros();
+            let mut h = SVector::<f64, #n_l>::zeros();
+            full_schur(y, x, u, &mut s, &mut g, &mut h);
+            let Some(ch) = s.cholesky() else {
+                return false;
+            };
+            let a = ch.solve(&g);
+            xdot[0] = a[0];
+            xdot[1] = a[1];
+            xdot[2] = a[2];
+            for (i, c) in SCHUR_C1.iter().enumerate() {
+                xdot[3 + i] = h[i] - (c[0] * a[0] + c[1] * a[1] + c[2] * a[2]);
+            }
+            xdot.iter().all(|v| v.is_finite())
+        }
+    });
+    Ok(())
+}
+
 /// The constant tables the equations name (full data, also for users of the model).
 fn constants(m: &mut RustModule, body: &BodyIntegrals) -> Result<(), EmitError> {
     m.const_scalar("M_TOTAL", body.m, "Mass `m = ∫dm`, kg.")?;
@@ -289,6 +345,10 @@ pub fn emit_planar(
         "inertial_",
         "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
     )?;
+
+    if let Some(sc) = &model.schur {
+        emit_schur(&mut cx, sc)?;
+    }
 
     // Energies and momenta (quasi-coordinates).
     let q = &model.quasi;

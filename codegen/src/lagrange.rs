@@ -93,6 +93,22 @@ pub struct Energies {
     pub v: [Id; 3],
 }
 
+/// The structured solve of the quasi-coordinate full model `M(q) ẋ = f` (planar bodies): the
+/// elastic block `M_ee = M_qq` and the rigid–elastic coupling `M_re` do not depend on the
+/// state, so block elimination needs only numbers computed here, at build time,
+/// `C1 = M_ee⁻¹ M_reᵀ` (n×3) and the Cholesky factor of `M_ee`, and a 3×3 Schur complement per
+/// call: `S a = g` with `S = M_rr(q) − M_re C1`, `g = f_r − C1ᵀ f_e`; then `ẋ_e = h − C1 a`,
+/// `h = M_ee⁻¹ f_e` by substitution with the numeric factor.
+#[derive(Clone, Debug)]
+pub struct SchurSolve {
+    /// `S`, 3×3 row-major.
+    pub s: Vec<Id>,
+    pub g: Vec<Id>,
+    pub h: Vec<Id>,
+    /// `C1`, one row of three per elastic coordinate.
+    pub c1: Vec<[f64; 3]>,
+}
+
 /// Everything derived for a planar body.
 #[derive(Debug)]
 pub struct PlanarModel {
@@ -110,6 +126,9 @@ pub struct PlanarModel {
     /// Inertial linear momentum (X, Y) and angular momentum about O (z), in `(y, x)` of the
     /// quasi form.
     pub momentum: [Id; 3],
+    /// Block elimination for the quasi full model, when its structure allows (it always does
+    /// for planar bodies; `None` would mean the generic factorisation).
+    pub schur: Option<SchurSolve>,
 }
 
 impl PlanarModel {
@@ -579,6 +598,8 @@ pub fn derive_planar(
         }
     }
 
+    let schur = schur_solve(&mut a, &c.list, &quasi, n);
+
     Ok(PlanarModel {
         arena: a,
         name: body.name.clone(),
@@ -591,7 +612,109 @@ pub fn derive_planar(
         potential,
         energies,
         momentum,
+        schur,
     })
+}
+
+/// Builds [`SchurSolve`] if `M_ee` and `M_re` are state-free and `M_ee` is positive definite.
+fn schur_solve(a: &mut Arena, consts: &[BodyConst], form: &Form, n: usize) -> Option<SchurSolve> {
+    let nq = 3 + n;
+    let mut env = vec![0.0; a.n_syms()];
+    let mut is_const = vec![false; a.n_syms()];
+    for c in consts {
+        env[c.sym.index()] = c.value;
+        is_const[c.sym.index()] = true;
+    }
+    let entry = |a: &Arena, r: usize, c: usize| -> Option<f64> {
+        let e = form.mass[r * nq + c];
+        if a.free_syms(e).iter().all(|s| is_const[s.index()]) {
+            a.eval(e, &env).ok()
+        } else {
+            None
+        }
+    };
+    let mut m_ee = vec![vec![0.0; n]; n];
+    let mut m_re = vec![[0.0; 3]; n];
+    for i in 0..n {
+        for (j, slot) in m_ee[i].iter_mut().enumerate() {
+            *slot = entry(a, 3 + i, 3 + j)?;
+        }
+        for (k, slot) in m_re[i].iter_mut().enumerate() {
+            *slot = entry(a, k, 3 + i)?;
+        }
+    }
+    let l = crate::body::cholesky(&m_ee)?;
+    let solve = |b: &[f64]| -> Vec<f64> {
+        let mut z = b.to_vec();
+        for i in 0..n {
+            for k in 0..i {
+                z[i] -= l[i][k] * z[k];
+            }
+            z[i] /= l[i][i];
+        }
+        for i in (0..n).rev() {
+            for k in i + 1..n {
+                z[i] -= l[k][i] * z[k];
+            }
+            z[i] /= l[i][i];
+        }
+        z
+    };
+    let mut c1 = vec![[0.0; 3]; n];
+    for k in 0..3 {
+        let col: Vec<f64> = m_re.iter().map(|r| r[k]).collect();
+        for (i, v) in solve(&col).into_iter().enumerate() {
+            c1[i][k] = v;
+        }
+    }
+    let fr = &form.forcing[..3];
+    let fe = &form.forcing[3..];
+    let mut s = Vec::with_capacity(9);
+    for r in 0..3 {
+        for c in 0..3 {
+            let s0: f64 = m_re.iter().zip(&c1).map(|(mr, cc)| mr[r] * cc[c]).sum();
+            let k = a.num(s0);
+            let d = a.sub(form.mass[r * nq + c], k);
+            s.push(a.factor(d));
+        }
+    }
+    let mut g = Vec::with_capacity(3);
+    for k in 0..3 {
+        let mut terms = vec![fr[k]];
+        for i in 0..n {
+            if c1[i][k] != 0.0 {
+                terms.push(a.scaled(-c1[i][k], fe[i]));
+            }
+        }
+        let sum = a.add(&terms);
+        let ex = a.expand(sum);
+        g.push(a.factor(ex));
+    }
+    // h = M_ee⁻¹ f_e by forward and back substitution with the numeric factor (backward
+    // stable, unlike an explicit inverse; zeros of L are skipped, so a diagonal M_qq costs n).
+    let mut z: Vec<Id> = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut terms = vec![fe[i]];
+        for (k, &zk) in z.iter().enumerate() {
+            if l[i][k] != 0.0 {
+                terms.push(a.scaled(-l[i][k], zk));
+            }
+        }
+        let sum = a.add(&terms);
+        z.push(a.scaled(1.0 / l[i][i], sum));
+    }
+    let mut h: Vec<Id> = vec![a.zero(); n];
+    for i in (0..n).rev() {
+        let mut terms = vec![z[i]];
+        for k in i + 1..n {
+            if l[k][i] != 0.0 {
+                terms.push(a.scaled(-l[k][i], h[k]));
+            }
+        }
+        let sum = a.add(&terms);
+        h[i] = a.scaled(1.0 / l[i][i], sum);
+    }
+    Some(SchurSolve { s, g, h, c1 })
 }
 
 /// Modal loads `φ_i'(x_P) τ` of a couple applied at a station (none for a couple on the body

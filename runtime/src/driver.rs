@@ -127,14 +127,20 @@ where
         self.loads.eval_into(t, &mut self.u);
         let mut ydot = SVector::<f64, NY>::zeros();
         self.model.kinematics(&y, &x, &mut ydot);
-        let mut m = SMatrix::<f64, NX, NX>::zeros();
-        self.model.mass_matrix(&y, &mut m);
         let mut f = SVector::<f64, NX>::zeros();
-        self.model.forcing(&y, &x, &self.u, &mut f);
-        self.factorizations += 1;
-        let fac = Factorization::symmetric(m).ok_or(RhsError::SingularMassMatrix)?;
-        if !fac.solve_mut(&mut f) {
-            return Err(RhsError::SingularMassMatrix);
+        match self.model.accelerations(&y, &x, &self.u, &mut f) {
+            Some(true) => {}
+            Some(false) => return Err(RhsError::SingularMassMatrix),
+            None => {
+                let mut m = SMatrix::<f64, NX, NX>::zeros();
+                self.model.mass_matrix(&y, &mut m);
+                self.model.forcing(&y, &x, &self.u, &mut f);
+                self.factorizations += 1;
+                let fac = Factorization::symmetric(m).ok_or(RhsError::SingularMassMatrix)?;
+                if !fac.solve_mut(&mut f) {
+                    return Err(RhsError::SingularMassMatrix);
+                }
+            }
         }
         check_finite(&ydot, "ẏ")?;
         check_finite(&f, "ẋ")?;

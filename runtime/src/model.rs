@@ -73,6 +73,20 @@ pub trait FullModel<const NY: usize, const NX: usize> {
 
     /// Inertial linear and angular momentum (C1). Conserved for a free body without loads.
     fn momentum(&self, y: &SVector<f64, NY>, x: &SVector<f64, NX>) -> Momentum;
+
+    /// `ẋ = M(y)⁻¹ f(y, x, u)` by a solve that exploits the model's structure (a generated
+    /// model eliminates its constant elastic block at build time), written into `xdot`.
+    /// `None`: the model has no such solve and the driver factors `M(y)`; `Some(false)`: the
+    /// solve failed (singular).
+    fn accelerations(
+        &self,
+        _y: &SVector<f64, NY>,
+        _x: &SVector<f64, NX>,
+        _u: &[f64],
+        _xdot: &mut SVector<f64, NX>,
+    ) -> Option<bool> {
+        None
+    }
 }
 
 /// Zero-order (rigid) model (THEORY P5):
