@@ -44,6 +44,18 @@ macro_rules! per_n {
                     });
                 }
 
+                /// The generated block-elimination solve (`full_accel`): what the runtime's
+                /// `FullOde` calls for generated models.
+                #[divan::bench]
+                fn generated_accel(b: Bencher) {
+                    let (y, x, u) = state::<$nq>();
+                    let mut xd = SVector::<f64, $nq>::zeros();
+                    b.bench_local(|| {
+                        g::full_accel(black_box(&y), black_box(&x), black_box(&u[..]), &mut xd);
+                        xd
+                    });
+                }
+
                 #[divan::bench]
                 fn hand(b: Bencher) {
                     let model = Hand::<$n, $nq>::new(&g::integrals());
