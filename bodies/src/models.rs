@@ -241,6 +241,16 @@ macro_rules! planar_body {
             ) {
                 crate::$module::first_forcing(at.y0, at.x0, at.xdot0, at.u, d);
             }
+            fn accelerations(
+                &self,
+                at: &OperatingPoint<'_, 3, 3>,
+                y1: &SVector<f64, { crate::$module::NQ }>,
+                x1: &SVector<f64, { crate::$module::NQ }>,
+                xdot1: &mut SVector<f64, { crate::$module::NQ }>,
+            ) -> Option<()> {
+                crate::$module::first_accel(at.y0, at.x0, at.xdot0, at.u, y1, x1, xdot1);
+                Some(())
+            }
             fn kinematics(
                 &self,
                 at: &OperatingPoint<'_, 3, 3>,

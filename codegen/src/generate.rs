@@ -166,6 +166,17 @@ impl Ctx<'_> {
             first_args,
             vec![Self::vecout("f", &form.first.forcing)],
         )?;
+        if let Some(acc) = &form.first.accel {
+            self.f(
+                &p("first_accel"),
+                &format!(
+                    "First order ({what}): `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` with the constant `M̂0` \
+                     factored when this file was generated (sparse terms, no run-time factorisation)."
+                ),
+                vec![y0.clone(), x0.clone(), xd0.clone(), u.clone(), y1.clone(), x1.clone()],
+                vec![Self::vecout("xdot1", acc)],
+            )?;
+        }
         self.f(
             &p("first_kinematics"),
             &format!("First order ({what}): `ẏ1`, the linearised kinematics (THEORY P11)."),

@@ -67,6 +67,9 @@ pub struct FirstOrder {
     pub residual: Vec<Id>,
     /// `ẏ1`: the linearised kinematics.
     pub kinematics: Vec<Id>,
+    /// `ẋ1` solved symbolically with the numeric factor of a constant first-order mass matrix
+    /// (quasi-coordinates); `None` where it depends on the state (inertial coordinates).
+    pub accel: Option<Vec<Id>>,
 }
 
 /// One form of the equations (inertial or quasi-coordinates).
@@ -599,6 +602,7 @@ pub fn derive_planar(
     }
 
     let schur = schur_solve(&mut a, &c.list, &quasi, n);
+    quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
 
     Ok(PlanarModel {
         arena: a,
@@ -614,6 +618,79 @@ pub fn derive_planar(
         momentum,
         schur,
     })
+}
+
+/// `A⁻¹ b` for symbolic `b`, with `A = L Lᵀ` numeric: forward and back substitution (backward
+/// stable, unlike an explicit inverse; zeros of `L` are skipped, so a diagonal `A` costs n).
+fn solve_with_factor(a: &mut Arena, l: &[Vec<f64>], b: &[Id]) -> Vec<Id> {
+    let n = b.len();
+    let mut z: Vec<Id> = Vec::with_capacity(n);
+    for i in 0..n {
+        let mut terms = vec![b[i]];
+        for (k, &zk) in z.iter().enumerate() {
+            if l[i][k] != 0.0 {
+                terms.push(a.scaled(-l[i][k], zk));
+            }
+        }
+        let sum = a.add(&terms);
+        z.push(a.scaled(1.0 / l[i][i], sum));
+    }
+    let mut x: Vec<Id> = vec![a.zero(); n];
+    for i in (0..n).rev() {
+        let mut terms = vec![z[i]];
+        for k in i + 1..n {
+            if l[k][i] != 0.0 {
+                terms.push(a.scaled(-l[k][i], x[k]));
+            }
+        }
+        let sum = a.add(&terms);
+        // Kept in substitution form: expanding would reassociate the sums and lose the
+        // backward stability that makes this worth doing for ill-conditioned bases.
+        x[i] = a.scaled(1.0 / l[i][i], sum);
+    }
+    x
+}
+
+/// `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` of the quasi first-order equations, with the constant `M̂0`
+/// factored here (THEORY 4.5: "M̂0 factored once" — at build time), as expressions in
+/// `(y0, x0, ẋ0, u, y1, x1)`; `None` if `M̂0` is not state-free or not positive definite.
+fn first_order_accel(a: &mut Arena, consts: &[BodyConst], form: &Form) -> Option<Vec<Id>> {
+    let f = &form.first;
+    let nq = f.syms.x.len();
+    let mut env = vec![0.0; a.n_syms()];
+    let mut is_const = vec![false; a.n_syms()];
+    for c in consts {
+        env[c.sym.index()] = c.value;
+        is_const[c.sym.index()] = true;
+    }
+    let mut m = vec![vec![0.0; nq]; nq];
+    for (r, row) in m.iter_mut().enumerate() {
+        for (c, slot) in row.iter_mut().enumerate() {
+            let e = f.mass[r * nq + c];
+            if !a.free_syms(e).iter().all(|s| is_const[s.index()]) {
+                return None;
+            }
+            *slot = a.eval(e, &env).ok()?;
+        }
+    }
+    let l = crate::body::cholesky(&m)?;
+    let y1: Vec<Id> = f.syms.y.iter().map(|&s| a.sym(s)).collect();
+    let x1: Vec<Id> = f.syms.x.iter().map(|&s| a.sym(s)).collect();
+    let mut rhs = Vec::with_capacity(nq);
+    for r in 0..nq {
+        let mut terms = vec![f.forcing[r]];
+        for c in 0..nq {
+            for (mat, v) in [(&f.damping, x1[c]), (&f.stiffness, y1[c])] {
+                let e = mat[r * nq + c];
+                if !a.is_zero(e) {
+                    let t = a.mul2(e, v);
+                    terms.push(a.neg(t));
+                }
+            }
+        }
+        rhs.push(a.add(&terms));
+    }
+    Some(solve_with_factor(a, &l, &rhs))
 }
 
 /// Builds [`SchurSolve`] if `M_ee` and `M_re` are state-free and `M_ee` is positive definite.
@@ -690,30 +767,8 @@ fn schur_solve(a: &mut Arena, consts: &[BodyConst], form: &Form, n: usize) -> Op
         let ex = a.expand(sum);
         g.push(a.factor(ex));
     }
-    // h = M_ee⁻¹ f_e by forward and back substitution with the numeric factor (backward
-    // stable, unlike an explicit inverse; zeros of L are skipped, so a diagonal M_qq costs n).
-    let mut z: Vec<Id> = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut terms = vec![fe[i]];
-        for (k, &zk) in z.iter().enumerate() {
-            if l[i][k] != 0.0 {
-                terms.push(a.scaled(-l[i][k], zk));
-            }
-        }
-        let sum = a.add(&terms);
-        z.push(a.scaled(1.0 / l[i][i], sum));
-    }
-    let mut h: Vec<Id> = vec![a.zero(); n];
-    for i in (0..n).rev() {
-        let mut terms = vec![z[i]];
-        for k in i + 1..n {
-            if l[k][i] != 0.0 {
-                terms.push(a.scaled(-l[k][i], h[k]));
-            }
-        }
-        let sum = a.add(&terms);
-        h[i] = a.scaled(1.0 / l[i][i], sum);
-    }
+    // h = M_ee⁻¹ f_e by substitution with the numeric factor.
+    let h = solve_with_factor(a, &l, fe);
     Some(SchurSolve { s, g, h, c1 })
 }
 
@@ -854,6 +909,7 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
             forcing: fforce,
             residual,
             kinematics: fkin,
+            accel: None,
         },
     }
 }

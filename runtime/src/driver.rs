@@ -377,15 +377,21 @@ where
             xdot0: &xdot0,
             u: &self.u,
         };
-        let mut d = SMatrix::<f64, NX1, NX1>::zeros();
-        self.first.damping(&at, &mut d);
-        let mut k = SMatrix::<f64, NX1, NY1>::zeros();
-        self.first.stiffness(&at, &mut k);
         let mut xdot1 = SVector::<f64, NX1>::zeros();
-        self.first.forcing(&at, &mut xdot1);
-        xdot1 -= d * x1 + k * y1;
-        if !self.m0hat.solve_mut(&mut xdot1) {
-            return Err(RhsError::SingularMassMatrix);
+        if self
+            .first
+            .accelerations(&at, &y1, &x1, &mut xdot1)
+            .is_none()
+        {
+            let mut d = SMatrix::<f64, NX1, NX1>::zeros();
+            self.first.damping(&at, &mut d);
+            let mut k = SMatrix::<f64, NX1, NY1>::zeros();
+            self.first.stiffness(&at, &mut k);
+            self.first.forcing(&at, &mut xdot1);
+            xdot1 -= d * x1 + k * y1;
+            if !self.m0hat.solve_mut(&mut xdot1) {
+                return Err(RhsError::SingularMassMatrix);
+            }
         }
         let mut ydot1 = SVector::<f64, NY1>::zeros();
         self.first.kinematics(&at, &y1, &x1, &mut ydot1);

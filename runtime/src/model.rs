@@ -163,6 +163,19 @@ pub trait FirstOrderModel<const NY0: usize, const NX0: usize, const NY1: usize, 
     /// full equations on the zero-order motion (P4, P13) plus applied first-order loads.
     fn forcing(&self, at: &OperatingPoint<'_, NY0, NX0>, d: &mut SVector<f64, NX1>);
 
+    /// `ẋ1 = M̂0⁻¹ (d − D x1 − K̂ y1)` computed directly where the model can (a generated model
+    /// folds the constant `M̂0` in at build time); `None`: the driver assembles `D`, `K̂` and
+    /// `d` and solves with its own factorisation of `M̂0`.
+    fn accelerations(
+        &self,
+        _at: &OperatingPoint<'_, NY0, NX0>,
+        _y1: &SVector<f64, NY1>,
+        _x1: &SVector<f64, NX1>,
+        _xdot1: &mut SVector<f64, NX1>,
+    ) -> Option<()> {
+        None
+    }
+
     /// `ẏ1` (P11): `Ṙ1 = C0 (V1 + π1 × V0)`, `π̇1 = ω1 − ω0 × π1`, `q̇1 = p1`.
     fn kinematics(
         &self,
