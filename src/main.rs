@@ -59,7 +59,14 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            // A source error already reads `file:line:col: error: …` with an excerpt.
+            if e.downcast_ref::<quasiflex_codegen::error::SourceError>()
+                .is_some()
+            {
+                eprintln!("{e}");
+            } else {
+                eprintln!("error: {e:#}");
+            }
             ExitCode::FAILURE
         }
     }

@@ -140,3 +140,38 @@ fn unknown_body_and_wrong_mode_count_are_named() {
         assert!(!run.status.success() && stderr.contains(key), "{stderr}");
     }
 }
+
+/// A DSL error reaches the user as `file:line:col: error: …` with an excerpt, and a non-zero
+/// exit, from every command that reads a body.
+#[test]
+fn body_errors_name_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.body");
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/bodies/planar_beam.body"
+    ))
+    .unwrap()
+    .replace("free_free_beam(modes = 4)", "free_beam(modes = 4)");
+    std::fs::write(&bad, &src).unwrap();
+    let (line, col) = src
+        .lines()
+        .enumerate()
+        .find_map(|(i, l)| l.find("free_beam(").map(|c| (i + 1, c + 1)))
+        .unwrap();
+    for cmd in ["expand", "check"] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_quasiflex"))
+            .arg(cmd)
+            .arg(&bad)
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        let want = format!(
+            "{}:{line}:{col}: error: unknown family `free_beam`",
+            bad.display()
+        );
+        assert!(err.starts_with(&want), "{cmd}: {err}");
+        assert!(err.contains("^^^^^^^^^"), "{cmd}: excerpt missing: {err}");
+    }
+}
