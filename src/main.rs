@@ -9,7 +9,10 @@ use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+mod chart;
+mod plots;
 mod run;
+mod shape;
 
 use quasiflex::{check, expand};
 
@@ -42,8 +45,10 @@ enum Command {
         #[arg(long, default_value_t = 1000)]
         states: usize,
     },
-    /// Run a scene and write its trajectory as CSV.
+    /// Run a scene and write its trajectory as CSV (and charts with `--plot DIR`).
     Run(run::RunArgs),
+    /// Work-precision charts: every model x integrator x mode count against a reference.
+    Chart(chart::ChartArgs),
 }
 
 fn main() -> ExitCode {
@@ -55,6 +60,7 @@ fn main() -> ExitCode {
         } => expand::run(&body, equations_only),
         Command::Check { body, states } => check::run(body.as_deref(), states),
         Command::Run(args) => run::run(&args),
+        Command::Chart(args) => chart::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

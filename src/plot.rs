@@ -76,7 +76,9 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-fn tick(v: f64, log: bool) -> String {
+/// Tick label; on a linear axis a value within 1e-9 of the axis span of zero is `0` (plotters
+/// computes ticks in floating point, so zero comes out as e.g. -5.6e-17).
+fn tick(v: f64, log: bool, span: f64) -> String {
     if log {
         let r = v.round();
         if (v - r).abs() < 1e-9 {
@@ -86,6 +88,9 @@ fn tick(v: f64, log: bool) -> String {
         }
     } else {
         let a = v.abs();
+        if a <= 1e-9 * span {
+            return "0".to_string();
+        }
         if a != 0.0 && !(1e-3..1e4).contains(&a) {
             format!("{v:.1e}")
         } else {
@@ -125,8 +130,8 @@ where
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
-        .x_label_formatter(&|v| tick(*v, lx))
-        .y_label_formatter(&|v| tick(*v, ly))
+        .x_label_formatter(&|v| tick(*v, lx, x1 - x0))
+        .y_label_formatter(&|v| tick(*v, ly, y1 - y0))
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 16))
         .draw()

@@ -8,9 +8,10 @@
 //! temporary file and a rename, so a failed run never leaves a half-written file.
 use anyhow::{Context, anyhow};
 use nalgebra::SVector;
-use quasiflex_bodies::models::{self, BodyVisitor, PlanarBody};
+use quasiflex_bodies::models::{self, BodyKind, BodyVisitor, PlanarBody};
+use quasiflex_runtime::split::SplitTrapezoid;
 use quasiflex_runtime::{
-    ConservationMonitor, FullOde, Integrator, LoadSet, ModelKind, OdeSystem, PerturbationOde,
+    ConservationMonitor, FullOde, IntegratorSpec, LoadSet, ModelKind, OdeSystem, PerturbationOde,
     RigidOde, Scene, Stats, ValidityMonitor,
 };
 use std::fs;
@@ -26,11 +27,15 @@ pub struct RunArgs {
     /// Where to write the CSV (default: the scene's name with `.csv` beside it).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Also draw charts (attitude, tip, modes, drift, deformed shapes) as SVG and PNG into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
 }
 
-pub fn run(args: &RunArgs) -> anyhow::Result<()> {
-    let path = args.scene.display().to_string();
-    let text = fs::read_to_string(&args.scene).with_context(|| format!("reading scene {path}"))?;
+/// Reads and parses a scene file and finds its body in the registry.
+pub fn load_scene(file: &Path) -> anyhow::Result<(Scene, BodyKind, String)> {
+    let path = file.display().to_string();
+    let text = fs::read_to_string(file).with_context(|| format!("reading scene {path}"))?;
     let scene = Scene::from_toml_str(&text, &path)?;
     let kind = models::lookup(&scene.body).ok_or_else(|| {
         anyhow!(
@@ -39,18 +44,33 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             models::BODY_NAMES.join(", ")
         )
     })?;
+    Ok((scene, kind, path))
+}
+
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let (scene, kind, path) = load_scene(&args.scene)?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| args.scene.with_extension("csv"));
     let start = Instant::now();
-    let result = kind.visit(Runner {
-        scene: &scene,
-        path: &path,
-    })?;
+    let mut rec = Recorder::default();
+    let sim = simulate(
+        &scene,
+        &path,
+        kind,
+        scene.model,
+        Scheme::Spec(scene.integrator),
+        &mut rec,
+    )?;
     let wall = start.elapsed();
+    let result = rec.finish()?;
     write_atomic(&out, &result.csv).with_context(|| format!("writing {}", out.display()))?;
-    for w in &result.warnings {
+    if let Some(dir) = &args.plot {
+        let written = crate::plots::write_run_plots(&scene, kind, &rec, dir)?;
+        eprintln!("charts: {} files in {}", written, dir.display());
+    }
+    for w in &sim.warnings {
         eprintln!("warning: {w}");
     }
     println!(
@@ -58,60 +78,120 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
          steps = {} ({} rejected), rhs = {}, wall = {:.1} ms -> {}",
         scene.body,
         scene.model,
-        result.t_end,
+        sim.t_end,
         result.final_state,
         result.max_tip,
         result.max_drift[0],
         result.max_drift[1],
         result.max_drift[2],
-        result.stats.steps,
-        result.stats.rejected,
-        result.stats.rhs_evals,
+        sim.stats.steps,
+        sim.stats.rejected,
+        sim.stats.rhs_evals,
         wall.as_secs_f64() * 1e3,
         out.display()
     );
     Ok(())
 }
 
+/// How a scene is integrated: its own integrator spec, or the split scheme of the
+/// perturbation model (RK4 zero order + trapezoidal first order, `runtime::split`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scheme {
+    /// RK4 or Dormand–Prince, as in a scene file.
+    Spec(IntegratorSpec),
+    /// `SplitTrapezoid { h }` (perturbation model only).
+    Split {
+        /// Step, s.
+        h: f64,
+    },
+}
+
+/// Receives the motion at each output time, always in the full model's coordinates.
+pub trait Sink {
+    /// Called once per output time with the body and its state `(y, x)`.
+    fn record<const NQ: usize, B: PlanarBody<NQ>>(
+        &mut self,
+        body: &B,
+        t: f64,
+        y: &SVector<f64, NQ>,
+        x: &SVector<f64, NQ>,
+    ) -> anyhow::Result<()>;
+}
+
+/// What a successful integration reports besides the recorded states.
+pub struct Simulation {
+    pub t_end: f64,
+    pub stats: Stats,
+    pub warnings: Vec<String>,
+}
+
+/// Integrates `scene` on the body `kind` with `model` and `scheme` (overriding the scene's
+/// own), handing every output state to `sink`.
+pub fn simulate<S: Sink>(
+    scene: &Scene,
+    path: &str,
+    kind: BodyKind,
+    model: ModelKind,
+    scheme: Scheme,
+    sink: &mut S,
+) -> anyhow::Result<Simulation> {
+    kind.visit(Runner {
+        scene,
+        path,
+        model,
+        scheme,
+        sink,
+    })
+}
+
 /// What a successful run produced.
 struct RunResult {
     csv: Vec<u8>,
-    t_end: f64,
     final_state: String,
     max_tip: f64,
     max_drift: [f64; 3],
-    stats: Stats,
-    warnings: Vec<String>,
 }
 
-struct Runner<'a> {
+struct Runner<'a, S> {
     scene: &'a Scene,
     path: &'a str,
+    model: ModelKind,
+    scheme: Scheme,
+    sink: &'a mut S,
 }
 
-impl BodyVisitor for Runner<'_> {
-    type Output = anyhow::Result<RunResult>;
+impl<S: Sink> BodyVisitor for Runner<'_, S> {
+    type Output = anyhow::Result<Simulation>;
 
     fn visit<const NQ: usize, const NF: usize, const NP: usize, B: PlanarBody<NQ>>(
         self,
         body: B,
     ) -> Self::Output {
-        let (scene, path) = (self.scene, self.path);
+        let (scene, path, sink) = (self.scene, self.path, self.sink);
         scene.validate(path, B::N_MODES, B::LOAD_NAMES)?;
         let loads = scene.load_set(B::LOAD_NAMES);
         let n_loads = Some(B::LOAD_NAMES.len());
         let (y, x) = initial_state::<NQ>(scene, B::N_MODES);
         let t_out = scene.output_times();
-        let mut rec = Recorder::<NQ, B>::new(body)?;
         let mut warnings = Vec::new();
+        let spec = match (self.model, self.scheme) {
+            (_, Scheme::Spec(spec)) => Some(spec),
+            (ModelKind::Perturbation, Scheme::Split { .. }) => None,
+            (m, Scheme::Split { .. }) => {
+                anyhow::bail!(
+                    "{path}: the split scheme applies to the perturbation model only, not {m:?}"
+                )
+            }
+        };
 
-        let outcome = match scene.model {
+        let outcome = match self.model {
             ModelKind::Full => {
                 let mut ode = FullOde::<B, LoadSet, NQ, NQ, NF>::new(body, loads, n_loads)?;
                 let z0 = FullOde::<B, LoadSet, NQ, NQ, NF>::state(&y, &x);
-                integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                let spec = spec.expect("checked above");
+                integrate(&spec, &mut ode, z0, &t_out, |t, z| {
                     let (y, x) = FullOde::<B, LoadSet, NQ, NQ, NF>::parts(z);
-                    rec.record(t, &y, &x)
+                    sink.record(&body, t, &y, &x)
                 })
                 .map(|o| (o.t, o.stats))
             }
@@ -126,13 +206,14 @@ impl BodyVisitor for Runner<'_> {
                     &y.fixed_rows::<3>(0).into_owned(),
                     &x.fixed_rows::<3>(0).into_owned(),
                 );
-                integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                let spec = spec.expect("checked above");
+                integrate(&spec, &mut ode, z0, &t_out, |t, z| {
                     let (y0, x0) = RigidOde::<B, LoadSet, 3, 3, 6>::parts(z);
                     let mut y = SVector::<f64, NQ>::zeros();
                     let mut x = SVector::<f64, NQ>::zeros();
                     y.fixed_rows_mut::<3>(0).copy_from(&y0);
                     x.fixed_rows_mut::<3>(0).copy_from(&x0);
-                    rec.record(t, &y, &x)
+                    sink.record(&body, t, &y, &x)
                 })
                 .map(|o| (o.t, o.stats))
             }
@@ -145,20 +226,47 @@ impl BodyVisitor for Runner<'_> {
                 body.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
                 let z0 = P::<B, NQ, NP>::state(&y0, &x0, &y1, &x1);
                 let mut validity = ValidityMonitor::new(scene.validity);
-                let r = integrate(&scene.integrator, &mut ode, z0, &t_out, |t, z| {
+                let record = |t: f64, z: &SVector<f64, NP>| {
                     let (y0, x0, y1, x1) = P::<B, NQ, NP>::parts(z);
                     validity.observe(t, &body.validity(&y0, &x0, &y1, &x1));
                     let (mut y, mut x) = (SVector::zeros(), SVector::zeros());
                     body.reconstruct(&y0, &x0, &y1, &x1, &mut y, &mut x);
-                    rec.record(t, &y, &x)
-                });
+                    sink.record(&body, t, &y, &x)
+                };
+                let r = match (spec, self.scheme) {
+                    (Some(spec), _) => integrate(&spec, &mut ode, z0, &t_out, record),
+                    (None, Scheme::Split { h }) => {
+                        let mut record = record;
+                        let mut failure = None;
+                        ode.integrate_split::<NF, _>(
+                            SplitTrapezoid { h },
+                            0.0,
+                            z0,
+                            &t_out,
+                            |t, z| match record(t, z) {
+                                Ok(()) => ControlFlow::Continue(()),
+                                Err(e) => {
+                                    failure = Some(e);
+                                    ControlFlow::Break(())
+                                }
+                            },
+                        )
+                        .map_err(anyhow::Error::from)
+                        .and_then(|o| failure.map_or(Ok(o), Err))
+                    }
+                    (None, Scheme::Spec(_)) => unreachable!("spec is Some for Scheme::Spec"),
+                };
                 warnings.extend(validity.violations().iter().map(|v| v.to_string()));
                 r.map(|o| (o.t, o.stats))
             }
         }
         .map_err(|e| anyhow!("{path}: integration failed: {e}"))?;
 
-        rec.finish(outcome.0, outcome.1, warnings)
+        Ok(Simulation {
+            t_end: outcome.0,
+            stats: outcome.1,
+            warnings,
+        })
     }
 }
 
@@ -185,7 +293,7 @@ fn initial_state<const NQ: usize>(
 }
 
 fn integrate<const N: usize, S: OdeSystem<N>>(
-    integrator: &impl Integrator,
+    integrator: &impl quasiflex_runtime::Integrator,
     ode: &mut S,
     z0: SVector<f64, N>,
     t_out: &[f64],
@@ -205,46 +313,58 @@ fn integrate<const N: usize, S: OdeSystem<N>>(
     }
 }
 
-/// Builds the CSV rows and the summary from full-model states.
-struct Recorder<const NQ: usize, B> {
-    body: B,
-    csv: csv::Writer<Vec<u8>>,
+/// Keeps every output row (full-model coordinates, tip, energy, drifts) for the CSV and the
+/// charts of `--plot`.
+#[derive(Default)]
+pub struct Recorder {
+    /// Column names: `t`, `y…`, `x…`, tip, energy and the three drifts.
+    pub header: Vec<String>,
+    /// One row per output time, in `header` order.
+    pub rows: Vec<Vec<f64>>,
+    /// Number of elastic coordinates of the recorded body.
+    pub n_modes: usize,
+    /// `PHI_TIP` of the recorded body (tip deflection per unit modal coordinate).
+    pub phi_tip: Vec<f64>,
     monitor: Option<ConservationMonitor>,
     max_tip: f64,
-    last: Option<(SVector<f64, NQ>, SVector<f64, NQ>)>,
 }
 
-impl<const NQ: usize, B: PlanarBody<NQ>> Recorder<NQ, B> {
-    fn new(body: B) -> anyhow::Result<Self> {
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        let n = B::N_MODES;
-        let mut header: Vec<String> = ["t", "Rx", "Ry", "theta"].map(String::from).to_vec();
-        header.extend((0..n).map(|k| format!("q_{k}")));
-        header.extend(["Vx", "Vy", "omega"].map(String::from));
-        header.extend((0..n).map(|k| format!("p_{k}")));
-        header.extend(
-            [
-                "tip_deflection",
-                "energy",
-                "energy_drift",
-                "linear_momentum_drift",
-                "angular_momentum_drift",
-            ]
-            .map(String::from),
-        );
-        csv.write_record(&header)?;
-        Ok(Self {
-            body,
-            csv,
-            monitor: None,
-            max_tip: 0.0,
-            last: None,
-        })
-    }
-
-    fn record(&mut self, t: f64, y: &SVector<f64, NQ>, x: &SVector<f64, NQ>) -> anyhow::Result<()> {
-        let e = self.body.energy(y, x);
-        let p = self.body.momentum(y, x);
+impl Sink for Recorder {
+    fn record<const NQ: usize, B: PlanarBody<NQ>>(
+        &mut self,
+        body: &B,
+        t: f64,
+        y: &SVector<f64, NQ>,
+        x: &SVector<f64, NQ>,
+    ) -> anyhow::Result<()> {
+        if self.header.is_empty() {
+            let n = B::N_MODES;
+            let mut header: Vec<String> = ["t", "Rx", "Ry", "theta"].map(String::from).to_vec();
+            header.extend((0..n).map(|k| format!("q_{k}")));
+            header.extend(["Vx", "Vy", "omega"].map(String::from));
+            header.extend((0..n).map(|k| format!("p_{k}")));
+            header.extend(
+                [
+                    "tip_deflection",
+                    "energy",
+                    "energy_drift",
+                    "linear_momentum_drift",
+                    "angular_momentum_drift",
+                ]
+                .map(String::from),
+            );
+            self.header = header;
+            self.n_modes = n;
+            self.phi_tip = (0..n)
+                .map(|k| {
+                    let mut unit = SVector::<f64, NQ>::zeros();
+                    unit[3 + k] = 1.0;
+                    B::tip_deflection(&unit)
+                })
+                .collect();
+        }
+        let e = body.energy(y, x);
+        let p = body.momentum(y, x);
         let monitor = self
             .monitor
             .get_or_insert_with(|| ConservationMonitor::new(e, p));
@@ -255,30 +375,51 @@ impl<const NQ: usize, B: PlanarBody<NQ>> Recorder<NQ, B> {
             .chain(y.iter().copied())
             .chain(x.iter().copied())
             .chain([tip, e, drift.energy, drift.linear, drift.angular])
-            .map(|v| v.to_string());
-        self.csv.write_record(row)?;
-        self.last = Some((*y, *x));
+            .collect();
+        self.rows.push(row);
         Ok(())
     }
+}
 
-    fn finish(self, t_end: f64, stats: Stats, warnings: Vec<String>) -> anyhow::Result<RunResult> {
-        let (y, x) = self.last.ok_or_else(|| anyhow!("no output was produced"))?;
-        let d = self.monitor.map(|m| m.max()).unwrap_or_default();
+impl Recorder {
+    /// Index of a column by name.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == name)
+    }
+
+    /// `(t, value)` of one column over the run.
+    pub fn series(&self, name: &str) -> Vec<(f64, f64)> {
+        match self.column(name) {
+            Some(c) => self.rows.iter().map(|r| (r[0], r[c])).collect(),
+            None => Vec::new(),
+        }
+    }
+
+    fn finish(&self) -> anyhow::Result<RunResult> {
+        let last = self
+            .rows
+            .last()
+            .ok_or_else(|| anyhow!("no output was produced"))?;
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(&self.header)?;
+        for r in &self.rows {
+            csv.write_record(r.iter().map(|v| v.to_string()))?;
+        }
+        let n = self.n_modes;
+        let col = |name: &str| last[self.column(name).expect("recorded column")];
+        let d = self.monitor.as_ref().map(|m| m.max()).unwrap_or_default();
         Ok(RunResult {
-            csv: self.csv.into_inner().map_err(|e| anyhow!("{e}"))?,
-            t_end,
+            csv: csv.into_inner().map_err(|e| anyhow!("{e}"))?,
             final_state: format!(
                 "R = ({:.4}, {:.4}) m, theta = {:.6} rad, omega = {:.3e} rad/s, tip = {:.3e} m",
-                y[0],
-                y[1],
-                y[2],
-                x[2],
-                B::tip_deflection(&y)
+                last[1],
+                last[2],
+                last[3],
+                last[4 + n + 2],
+                col("tip_deflection")
             ),
             max_tip: self.max_tip,
             max_drift: [d.energy, d.linear, d.angular],
-            stats,
-            warnings,
         })
     }
 }
