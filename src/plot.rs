@@ -81,8 +81,13 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 fn tick(v: f64, log: bool, span: f64) -> String {
     if log {
         let r = v.round();
+        let x = 10f64.powf(v);
         if (v - r).abs() < 1e-9 {
             format!("1e{}", r as i64)
+        } else if (1.0..1e4).contains(&x) {
+            // Between decades on an axis of ordinary numbers (a mode count, a size): 2.5, 6.3.
+            let s = format!("{x:.1}");
+            s.trim_end_matches(".0").to_string()
         } else {
             format!("{:.1e}", 10f64.powf(v))
         }
