@@ -123,6 +123,9 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
+        // An unstable step shows as a non-finite state: say so, rather than let a solve fail
+        // later and report a singular mass matrix.
+        check_finite(z, "state")?;
         let (y, x) = Self::parts(z);
         self.loads.eval_into(t, &mut self.u);
         let mut ydot = SVector::<f64, NY>::zeros();
@@ -356,6 +359,7 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
+        check_finite(z, "state")?;
         let (y0, x0, y1, x1) = Self::parts(z);
         self.loads.eval_into(t, &mut self.u);
 

@@ -149,7 +149,12 @@ where
                     reason: format!("output time {to} before {t}"),
                 });
             }
-            let steps = ((to - t) / scheme.h).ceil().max(0.0) as usize;
+            // The shave keeps an interval that is a whole number of steps from taking one more.
+            let steps = if to > t {
+                (((to - t) / scheme.h) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+            } else {
+                0
+            };
             let h = if steps > 0 {
                 (to - t) / steps as f64
             } else {
