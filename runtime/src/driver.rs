@@ -133,7 +133,19 @@ where
         let mut f = SVector::<f64, NX>::zeros();
         match self.model.accelerations(&y, &x, &self.u, &mut f) {
             Some(true) => {}
-            Some(false) => return Err(RhsError::SingularMassMatrix),
+            Some(false) => {
+                // Cold path: tell an overflowing state (an unstable step) from a singular M.
+                let mut m = SMatrix::<f64, NX, NX>::zeros();
+                self.model.mass_matrix(&y, &mut m);
+                // Entries whose squares overflow break any factorisation: that is the state
+                // running away, not a singular body.
+                if !m.norm_squared().is_finite() {
+                    return Err(RhsError::NonFinite {
+                        what: "M(y) or x (the state overflowed)",
+                    });
+                }
+                return Err(RhsError::SingularMassMatrix);
+            }
             None => {
                 let mut m = SMatrix::<f64, NX, NX>::zeros();
                 self.model.mass_matrix(&y, &mut m);
