@@ -424,9 +424,11 @@ impl Arena {
             }
         }
         if matches!(f, Fun::Sin | Fun::Cos | Fun::Sinh | Fun::Cosh) {
-            let (c, rest) = self.split_coeff(arg);
-            if c < 0.0 {
-                let rest = rest.expect("a constant argument was folded above");
+            // A constant argument whose value overflows (sinh(1e3)) is left unfolded: `rest`
+            // is `None` then, and the call is kept as it is.
+            if let (c, Some(rest)) = self.split_coeff(arg)
+                && c < 0.0
+            {
                 let pos = self.scale(-c, rest);
                 let inner = self.intern(Node::Call(f, pos));
                 return match f {
@@ -1189,6 +1191,17 @@ mod tests {
         let cn = a.cos(nx);
         let cx = a.cos(x);
         assert_eq!(cn, cx);
+    }
+
+    /// Regression: `sinh` of a negative constant whose value overflows used to hit an
+    /// `expect` (the fold is skipped for non-finite values, so there is no symbolic rest).
+    #[test]
+    fn overflowing_constant_calls_stay_unfolded() {
+        let mut a = Arena::new();
+        let c = a.num(-1000.0);
+        let e = a.call(Fun::Sinh, c);
+        assert!(matches!(a.node(e), Node::Call(Fun::Sinh, _)));
+        assert_eq!(a.eval(e, &[]).unwrap(), f64::NEG_INFINITY);
     }
 
     #[test]

@@ -118,7 +118,11 @@ fn point() -> impl Strategy<Value = Vec<f64>> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    // A fixed seed keeps CI reproducible; failures found locally persist in the regressions file.
+    #![proptest_config(ProptestConfig {
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x9e37_79b9),
+        ..ProptestConfig::with_cases(400)
+    })]
 
     #[test]
     fn simplification_preserves_value(t in tree(), env in point()) {

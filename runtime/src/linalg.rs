@@ -242,6 +242,11 @@ mod props {
     }
 
     proptest! {
+        // A fixed seed keeps CI reproducible.
+        #![proptest_config(proptest::test_runner::Config {
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+            ..proptest::test_runner::Config::default()
+        })]
         /// SPD `B Bᵀ + I` goes through Cholesky; residual at round-off.
         #[test]
         fn spd_solve_residual(b in mat4(), r in proptest::collection::vec(-1.0..1.0_f64, 4)) {

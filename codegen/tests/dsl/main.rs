@@ -623,6 +623,11 @@ fn malformed_inputs_fail_cleanly() {
 }
 
 proptest! {
+    // A fixed seed keeps CI reproducible.
+    #![proptest_config(proptest::test_runner::Config {
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+        ..proptest::test_runner::Config::default()
+    })]
     #[test]
     fn never_panics_on_arbitrary_text(src in "\\PC{0,200}") {
         let _ = parse_body(Path::new("p.body"), &src).map_err(|e| e.to_string());
