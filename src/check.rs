@@ -86,8 +86,9 @@ pub fn data_of(b: &BodyIntegrals) -> PlanarBeamData {
     }
 }
 
-/// Residual rows (17)–(19) then (20)–(23) from the generator's symbolic result.
-fn symbolic_rows(model: &PlanarModel, s: &Sample) -> Vec<f64> {
+/// Residual rows (17)–(19) then (20)–(23) from the generator's symbolic result (inertial
+/// coordinates), at a sample.
+pub fn symbolic_rows(model: &PlanarModel, s: &Sample) -> Vec<f64> {
     let a = &model.arena;
     let form = &model.inertial;
     let (zs, fs) = (&form.zero.syms, &form.first.syms);

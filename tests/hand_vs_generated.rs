@@ -119,50 +119,17 @@ fn derived_equations_equal_hand_derived_for_1_2_4_modes() {
             let (body, _) = load_body(file, Some(n));
             let names: Vec<String> = body.loads.iter().map(|l| l.name.clone()).collect();
             let model = quasiflex_codegen::lagrange::derive_planar(&body, &names).unwrap();
-            let a = &model.arena;
             let d = quasiflex::check::data_of(&body);
             let mut rng = Rng(0x2545_f491_4f6c_dd1d ^ n as u64);
-            let nq = 3 + n;
-            let form = &model.inertial;
-            let (zs, fs) = (&form.zero.syms, &form.first.syms);
             for _ in 0..300 {
                 let s = Sample::random(&mut rng, n, names.len());
                 let l = hand_loads(&body, &s);
                 let (hz, hf) = hand_rows(&d, &s, &l);
-                let mut env = vec![0.0; a.n_syms()];
-                for c in &model.consts {
-                    env[c.sym.index()] = c.value;
-                }
-                for (k, &u) in s.u.iter().enumerate() {
-                    env[model.load_syms[k].index()] = u;
-                }
-                let (y0, yd0, ydd0) = s.zero_inertial();
-                for k in 0..3 {
-                    env[zs.y[k].index()] = y0[k];
-                    env[zs.x[k].index()] = yd0[k];
-                    env[zs.xd[k].index()] = ydd0[k];
-                }
-                let (y1, x1, xd1) = s.first_inertial();
-                for k in 0..nq {
-                    env[fs.y[k].index()] = y1[k];
-                    env[fs.x[k].index()] = x1[k];
-                    env[fs.xd[k].index()] = xd1[k];
-                }
-                // Zero order: the zero-order rows are the full rows at q = 0 (M0 ẍ0 − f0).
-                let zm = a.eval_many(&form.zero.mass, &env).unwrap();
-                let zf = a.eval_many(&form.zero.forcing, &env).unwrap();
-                for r in 0..3 {
-                    let v: f64 = (0..3).map(|c| zm[r * 3 + c] * ydd0[c]).sum::<f64>() - zf[r];
-                    compare(&format!("{file} n={n} eq{}", 17 + r), v, &hz[r]);
-                }
-                let res = a.eval_many(&form.first.residual, &env).unwrap();
-                let force = a.eval_many(&form.first.forcing, &env).unwrap();
-                for r in 0..nq {
-                    compare(
-                        &format!("{file} n={n} eq{}", 20 + r.min(3)),
-                        res[r] - force[r],
-                        &hf[r],
-                    );
+                // The generator's symbolic rows: (17)–(19) as M0 ẍ0 − f0, then E1 − d.
+                let rows = quasiflex::check::symbolic_rows(&model, &s);
+                for (r, terms) in hz.iter().chain(hf.iter()).enumerate() {
+                    let eq = if r < 3 { 17 + r } else { 20 + (r - 3).min(3) };
+                    compare(&format!("{file} n={n} eq{eq}"), rows[r], terms);
                 }
             }
         }

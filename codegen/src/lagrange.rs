@@ -333,25 +333,13 @@ pub fn derive_planar(
                 // Virtual power τ (ω + Σ φ_i'(x_P) p_i): the frame's rotation plus, for a
                 // couple applied at a station, the element's slope rotation (THEORY 3.2).
                 gen_quasi[2] = a.add2(gen_quasi[2], u);
-                for (i, g) in couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u)
-                    .into_iter()
-                    .enumerate()
-                {
-                    gen_quasi[3 + i] = a.add2(gen_quasi[3 + i], g);
-                }
+                let modal = couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u);
+                add_into(&mut a, &mut gen_quasi[3..], &modal);
             }
             LoadPointKind::Force {
                 dir, x: xs, phi, ..
             } => {
-                let mut phi_p = Vec::with_capacity(n);
-                for (i, &v) in phi.iter().enumerate() {
-                    phi_p.push(c.get(
-                        &mut a,
-                        &format!("PHI_AT_{}", lp.name.to_uppercase()),
-                        &[i],
-                        v,
-                    ));
-                }
+                let phi_p = station_modes(&mut a, &mut c, &lp.name, phi);
                 let xs_c = a.num(*xs);
                 let wp_pt = dot(&mut a, &phi_p, q);
                 let pp_pt = dot(&mut a, &phi_p, p);
@@ -470,25 +458,13 @@ pub fn derive_planar(
         match &lp.kind {
             LoadPointKind::Torque { at, .. } => {
                 gen_in[2] = a.add2(gen_in[2], u);
-                for (i, g) in couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u)
-                    .into_iter()
-                    .enumerate()
-                {
-                    gen_in[3 + i] = a.add2(gen_in[3 + i], g);
-                }
+                let modal = couple_modal_load(&mut a, &mut c, &lp.name, at.as_ref(), u);
+                add_into(&mut a, &mut gen_in[3..], &modal);
             }
             LoadPointKind::Force {
                 dir, x: xs, phi, ..
             } => {
-                let mut phi_p = Vec::with_capacity(n);
-                for (i, &v) in phi.iter().enumerate() {
-                    phi_p.push(c.get(
-                        &mut a,
-                        &format!("PHI_AT_{}", lp.name.to_uppercase()),
-                        &[i],
-                        v,
-                    ));
-                }
+                let phi_p = station_modes(&mut a, &mut c, &lp.name, phi);
                 let xs_c = a.num(*xs);
                 let wpt = dot(&mut a, &phi_p, q);
                 let cxp = a.mul2(c_th, xs_c);
@@ -770,6 +746,22 @@ fn schur_solve(a: &mut Arena, consts: &[BodyConst], form: &Form, n: usize) -> Op
     // h = M_ee⁻¹ f_e by substitution with the numeric factor.
     let h = solve_with_factor(a, &l, fe);
     Some(SchurSolve { s, g, h, c1 })
+}
+
+/// The mode values at a load's station as named constants (`PHI_AT_<LOAD>[i]`).
+fn station_modes(a: &mut Arena, c: &mut Consts, name: &str, phi: &[f64]) -> Vec<Id> {
+    let table = format!("PHI_AT_{}", name.to_uppercase());
+    phi.iter()
+        .enumerate()
+        .map(|(i, &v)| c.get(a, &table, &[i], v))
+        .collect()
+}
+
+/// `acc[i] += add[i]`.
+fn add_into(a: &mut Arena, acc: &mut [Id], add: &[Id]) {
+    for (x, &y) in acc.iter_mut().zip(add) {
+        *x = a.add2(*x, y);
+    }
 }
 
 /// Modal loads `φ_i'(x_P) τ` of a couple applied at a station (none for a couple on the body
