@@ -9,7 +9,7 @@
 //! is deterministic byte for byte: every order comes from node ids or declaration order.
 
 use crate::expr::{Arena, Id, Node, Sym};
-use proc_macro2::{Ident, Literal, Span, TokenStream};
+use proc_macro2::{Ident, Literal, TokenStream};
 use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
@@ -574,8 +574,7 @@ impl<'a> FnEmitter<'a> {
 
     /// An atom: a bound name, a constant path, or a parenthesised expression.
     fn atom(&mut self, id: Id) -> Result<TokenStream, EmitError> {
-        let t = self.expr(id, 2)?;
-        Ok(t)
+        self.expr(id, 2)
     }
 
     /// Tokens for `id` in a context of precedence `ctx` (0 sum, 1 product, 2 atom/receiver).
@@ -732,11 +731,6 @@ impl<'a> FnEmitter<'a> {
         let multi = factors.len() + usize::from(c != 1.0) > 1;
         Ok(if ctx > 1 && multi { quote!((#t)) } else { t })
     }
-}
-
-/// Identifiers for generated items must be valid Rust.
-pub fn ident(name: &str) -> Ident {
-    Ident::new(name, Span::call_site())
 }
 
 #[cfg(test)]
