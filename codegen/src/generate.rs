@@ -405,6 +405,13 @@ pub fn emit_planar(
         vec![y.clone(), x],
         vec![Ctx::vecout("out", &model.momentum)],
     )?;
+    cx.f(
+        "momentum_1",
+        "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
+         body, invariants of the first-order system.",
+        pert_args,
+        vec![Ctx::vecout("out", &model.momentum_1)],
+    )?;
     let module = cx.module;
     let code = module.render()?;
     Ok(GeneratedModule {

@@ -129,6 +129,9 @@ pub struct PlanarModel {
     /// Inertial linear momentum (X, Y) and angular momentum about O (z), in `(y, x)` of the
     /// quasi form.
     pub momentum: [Id; 3],
+    /// The first-order part of `momentum` about the zero-order motion, in `(y0, x0, y1, x1)`
+    /// (THEORY C2): exact invariants of the free first-order system.
+    pub momentum_1: [Id; 3],
     /// Block elimination for the quasi full model, when its structure allows (it always does
     /// for planar bodies; `None` would mean the generic factorisation).
     pub schur: Option<SchurSolve>,
@@ -578,6 +581,7 @@ pub fn derive_planar(
     }
 
     let schur = schur_solve(&mut a, &c.list, &quasi, n);
+    let momentum_1 = momentum.map(|m| first_order_part(&mut a, &quasi, m));
     quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
 
     Ok(PlanarModel {
@@ -592,6 +596,7 @@ pub fn derive_planar(
         potential,
         energies,
         momentum,
+        momentum_1,
         schur,
     })
 }
@@ -904,6 +909,24 @@ fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -
             accel: None,
         },
     }
+}
+
+/// The first-order part `D e(z0)[z1]` of an expression `e(y, x)` of a form's full state, at the
+/// zero-order motion (rigid states at their zero-order values, elastic ones at zero).
+fn first_order_part(a: &mut Arena, form: &Form, e: Id) -> Id {
+    let (s, z, f) = (&form.syms, &form.zero.syms, &form.first.syms);
+    let mut base = BTreeMap::new();
+    let mut dir = Vec::new();
+    for (all, zs, fs) in [(&s.y, &z.y, &f.y), (&s.x, &z.x, &f.x)] {
+        for (k, &v) in all.iter().enumerate() {
+            let to = if k < 3 { a.sym(zs[k]) } else { a.zero() };
+            base.insert(v, to);
+            dir.push((v, a.sym(fs[k])));
+        }
+    }
+    let (_, e1) = a.linearize(e, &base, &dir);
+    let ex = a.expand(e1);
+    a.factor(ex)
 }
 
 /// `T(z0 + ε z1)` and `V(z0 + ε z1)` expanded to second order in ε (THEORY 4.2).
