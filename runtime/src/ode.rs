@@ -307,8 +307,12 @@ impl Integrator for Rk4 {
 ///
 /// Error control: the embedded error `err_i` of each step is scaled by
 /// `sc_i = atol + rtol · max(|y_i|, |y_new,i|)`, and the step is accepted if the RMS norm
-/// `‖err/sc‖ ≤ 1`. The next step is `h · clamp(safety · ‖err/sc‖^(-1/5), fac_min, fac_max)`,
-/// with `fac_max = 1` right after a rejection.
+/// `‖err/sc‖ ≤ 1`. After an accepted step the next is
+/// `h · clamp(safety · err^(−(1/5 − 0.75 β)) · err_prev^β, fac_min, fac_max)` — Gustafsson's PI
+/// controller as in Hairer's `dopri5` (β = 0.04; β = 0 is the classical controller), which keeps
+/// a stability-limited run (stiff elastic modes) from oscillating between accepted and rejected
+/// steps — with `fac_max = 1` right after a rejection; after a rejection
+/// `h · max(fac_min, safety · err^(−1/5))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Dopri5 {
     /// Relative tolerance (dimensionless).
@@ -328,6 +332,8 @@ pub struct Dopri5 {
     pub fac_min: f64,
     /// Largest step-size ratio (10).
     pub fac_max: f64,
+    /// Weight of the previous error in the PI step-size controller (0.04; 0 disables it).
+    pub beta: f64,
 }
 
 impl Dopri5 {
@@ -345,6 +351,7 @@ impl Dopri5 {
             safety: 0.9,
             fac_min: 0.2,
             fac_max: 10.0,
+            beta: 0.04,
         }
     }
 
@@ -580,6 +587,8 @@ impl Integrator for Dopri5 {
             None => self.initial_step(sys, t0, &y, &k1, t_end - t0, &mut stats.rhs_evals)?,
         };
         let mut just_rejected = false;
+        // Error of the last accepted step, for the PI controller (Hairer's `facold`).
+        let mut err_prev: f64 = 1e-4;
         let mut stage_failures = 0;
         // Why the latest trial failed, if it failed for a reason other than its error estimate;
         // reported instead of StepSizeTooSmall when the step shrinks to nothing because of it.
@@ -672,8 +681,10 @@ impl Integrator for Dopri5 {
                 let fac = if err == 0.0 {
                     fac_max
                 } else {
-                    (self.safety * err.powf(-0.2)).clamp(self.fac_min, fac_max)
+                    let pi = err.powf(-(0.2 - 0.75 * self.beta)) * err_prev.powf(self.beta);
+                    (self.safety * pi).clamp(self.fac_min, fac_max)
                 };
+                err_prev = err.max(1e-4);
                 h *= fac;
                 just_rejected = false;
             } else {

@@ -260,7 +260,8 @@ fn dopri5_stats_snapshot_on_kepler() {
         2.0 * std::f64::consts::PI,
     );
     eprintln!("{:?}", out.stats);
-    // Snapshot: a change in the step controller shows here. FSAL: 6 evaluations per attempt,
+    // Snapshot: a change in the step controller shows here (the PI controller took 96 steps
+    // with 3 rejections where the classical one took 90 with 7). FSAL: 6 evaluations per attempt,
     // plus 1 at the start and 1 for the initial-step probe.
     assert_eq!(
         out.stats.rhs_evals,
@@ -269,9 +270,9 @@ fn dopri5_stats_snapshot_on_kepler() {
     assert_eq!(
         out.stats,
         Stats {
-            steps: 90,
-            rejected: 7,
-            rhs_evals: 584,
+            steps: 96,
+            rejected: 3,
+            rhs_evals: 596,
             factorizations: 0
         }
     );
