@@ -143,6 +143,7 @@ where
         let (mut t, mut z) = (t0, z0);
         let eye = SMatrix::<f64, N1, N1>::identity();
         let mut stopped = false;
+        let mut carried: Option<Linear<N1>> = None;
         for &to in t_out {
             if to < t {
                 return Err(IntegrateError::InvalidSetting {
@@ -178,9 +179,16 @@ where
                 let y0n = y0 + (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (h / 6.0);
                 let x0n = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
                 // First order: (I − h/2 A₊) z₊ = (I + h/2 A) z + h/2 (b + b₊).
-                let now = self.linear::<N1>(t, &y0, &x0)?;
+                // The end of the last step is the start of this one: reuse its coefficients.
+                let now = match carried.take() {
+                    Some(lin) => lin,
+                    None => {
+                        stats.rhs_evals += 1;
+                        self.linear::<N1>(t, &y0, &x0)?
+                    }
+                };
                 let next = self.linear::<N1>(t + h, &y0n, &x0n)?;
-                stats.rhs_evals += 6;
+                stats.rhs_evals += 5;
                 let mut z1 = SVector::<f64, N1>::zeros();
                 z1.fixed_rows_mut::<NY1>(0).copy_from(&y1);
                 z1.fixed_rows_mut::<NX1>(NY1).copy_from(&x1);
@@ -189,6 +197,7 @@ where
                     .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
                 stats.factorizations += 1;
                 lu.solve_mut(&mut rhs);
+                carried = Some(next);
                 let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
                 let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
                 z = Self::state(&y0n, &x0n, &y1n, &x1n);
