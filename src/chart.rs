@@ -1,10 +1,12 @@
 //! `quasiflex chart SCENE.toml --out DIR`: work–precision and error-versus-modes charts.
 //!
 //! Runs the scene for every model (rigid, perturbation, full) × integrator (RK4 over a ladder
-//! of steps, Dormand–Prince over a ladder of tolerances, the split RK4 + trapezoidal scheme of
-//! the perturbation model over a ladder of steps) × mode-count variant of the scene's body,
-//! and measures each run against a reference: the full model with the most modes, Dormand–Prince
-//! at rtol 1e-12. The reference is checked against rtol 1e-13 and the difference printed.
+//! of steps, Dormand–Prince over a ladder of tolerances, exponential RK4 over a ladder of steps,
+//! the split RK4 + trapezoidal scheme of the perturbation model over a ladder of steps) ×
+//! mode-count variant of the scene's body,
+//! and measures each run against a reference: the full model with the most modes, exponential
+//! RK4 at h = 1e-4 s. The reference is checked against h = 5e-5 s and against Dormand–Prince at
+//! rtol 1e-12, and both differences are printed.
 //!
 //! Errors are maxima over the scene's output times: tip deflection (absolute, m, and relative
 //! to the reference's largest |tip|) and attitude θ (rad). Cost is the median wall time of
@@ -43,13 +45,21 @@ pub struct ChartArgs {
 /// RK4 steps, s.
 const RK4_STEPS: [f64; 6] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4];
 /// Dormand–Prince relative tolerances (atol = 1e-3 · rtol).
-/// (Not tighter than 1e-10: the reference at 1e-12 is only converged to a tenth of that.)
+/// (Not tighter than 1e-10: at 1e-12 Dormand–Prince agrees with the reference only to about
+/// 2e-10 of the tip deflection.)
 const DP_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10];
+/// Exponential RK4 steps, s. Finer steps reach the reference's own round-off (tip errors
+/// ~1e-18 m on the slew), where the chart would measure the reference, not the run.
+const EXP_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 /// Split-scheme steps, s.
 const SPLIT_STEPS: [f64; 7] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
-/// Reference tolerance and the tighter one its convergence is checked against.
-const REF_RTOL: f64 = 1e-12;
-const CHECK_RTOL: f64 = 1e-13;
+/// Reference step (exponential RK4 on the full model) and the halved one its convergence is
+/// checked against. Exponential RK4 is the reference because it is the most accurate scheme
+/// charted (the stiff modes are exact in it); Dormand–Prince at `DP_CHECK_RTOL`, an
+/// independent integrator, is compared with it as well.
+const REF_STEP: f64 = 1e-4;
+const CHECK_STEP: f64 = 5e-5;
+const DP_CHECK_RTOL: f64 = 1e-12;
 /// Mode counts charted (where the body has a variant).
 const MODE_LADDER: [usize; 5] = [1, 2, 4, 8, 16];
 
@@ -88,6 +98,14 @@ fn cases() -> Vec<Case> {
                 integrator: "dopri5",
                 setting: r,
                 scheme: Scheme::Spec(dopri(r)),
+            });
+        }
+        for h in EXP_STEPS {
+            out.push(Case {
+                model,
+                integrator: "exp_rk4",
+                setting: h,
+                scheme: Scheme::Spec(IntegratorSpec::ExpRk4 { step: h }),
             });
         }
         if model == ModelKind::Perturbation {
@@ -259,7 +277,7 @@ fn reference_trace(
     scene: &Scene,
     path: &str,
     kind: BodyKind,
-    rtol: f64,
+    spec: IntegratorSpec,
 ) -> anyhow::Result<(Trace, f64)> {
     let mut trace = Trace::default();
     let start = Instant::now();
@@ -268,11 +286,15 @@ fn reference_trace(
         path,
         kind,
         ModelKind::Full,
-        Scheme::Spec(dopri(rtol)),
+        Scheme::Spec(spec),
         &mut trace,
     )
-    .with_context(|| format!("reference run at rtol {rtol:e}"))?;
+    .with_context(|| format!("reference run ({spec:?})"))?;
     Ok((trace, start.elapsed().as_secs_f64()))
+}
+
+fn exp_rk4(step: f64) -> IntegratorSpec {
+    IntegratorSpec::ExpRk4 { step }
 }
 
 pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
@@ -300,31 +322,36 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
 
     let &(ref_modes, ref_kind) = vars.last().expect("non-empty");
     eprintln!(
-        "reference: full model, {} ({ref_modes} modes), Dormand–Prince rtol {REF_RTOL:e}",
+        "reference: full model, {} ({ref_modes} modes), exponential RK4 h = {REF_STEP:e} s",
         ref_kind.name()
     );
-    let (reference, ref_wall) = reference_trace(&scene, &path, ref_kind, REF_RTOL)?;
-    let (check, _) = reference_trace(&scene, &path, ref_kind, CHECK_RTOL)?;
+    let (reference, ref_wall) = reference_trace(&scene, &path, ref_kind, exp_rk4(REF_STEP))?;
+    let (check, _) = reference_trace(&scene, &path, ref_kind, exp_rk4(CHECK_STEP))?;
+    let (dp, _) = reference_trace(&scene, &path, ref_kind, dopri(DP_CHECK_RTOL))?;
     let ref_tip_change = max_diff(&reference.tip, &check.tip);
     let ref_theta_change = max_diff(&reference.theta, &check.theta);
+    let dp_tip_diff = max_diff(&reference.tip, &dp.tip);
+    let dp_theta_diff = max_diff(&reference.theta, &dp.theta);
     let tip_scale = reference
         .tip
         .iter()
         .fold(0.0f64, |m, v| m.max(v.abs()))
         .max(f64::MIN_POSITIVE);
     eprintln!(
-        "reference: max|tip| = {tip_scale:.4e} m, {ref_wall:.2} s; rtol {CHECK_RTOL:e} changes \
+        "reference: max|tip| = {tip_scale:.4e} m, {ref_wall:.2} s; h = {CHECK_STEP:e} s changes \
          it by {ref_tip_change:.2e} m at the tip ({:.2e} relative), {ref_theta_change:.2e} rad in θ",
         ref_tip_change / tip_scale
     );
 
-    // Same-mode references: the full model of each variant at the reference tolerance.
+    // Same-mode references: the full model of each variant with the reference's integrator.
     let mut same = Vec::new();
     for &(modes, vkind) in &vars {
         if modes == ref_modes {
             same.push(None);
         } else {
-            same.push(Some(reference_trace(&scene, &path, vkind, REF_RTOL)?.0));
+            same.push(Some(
+                reference_trace(&scene, &path, vkind, exp_rk4(REF_STEP))?.0,
+            ));
         }
     }
 
@@ -390,7 +417,12 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
     // the full model reach round-off (~1e-14 rad on θ ≈ 1 rad), where no reference is tighter.
     let converged = ref_tip_change < 0.1 * smallest;
     println!(
-        "reference convergence: rtol {REF_RTOL:e} -> {CHECK_RTOL:e} changes tip by {ref_tip_change:.2e} m \
+        "reference check: Dormand–Prince rtol {DP_CHECK_RTOL:e} differs from the reference by \
+         {dp_tip_diff:.2e} m at the tip ({:.2e} relative) and {dp_theta_diff:.2e} rad in θ",
+        dp_tip_diff / tip_scale
+    );
+    println!(
+        "reference convergence: h {REF_STEP:e} -> {CHECK_STEP:e} s changes tip by {ref_tip_change:.2e} m \
          (smallest tip error charted {smallest:.2e} m, ratio {:.3}) and θ by {ref_theta_change:.2e} rad \
          (smallest θ error {smallest_theta:.2e} rad, ratio {:.3}): {}",
         ref_tip_change / smallest,
@@ -480,14 +512,17 @@ fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
 }
 
 /// The (method, integrator) pairs in chart order.
-const LINES: [(ModelKind, &str); 7] = [
+const LINES: [(ModelKind, &str); 10] = [
     (ModelKind::Rigid, "rk4"),
     (ModelKind::Rigid, "dopri5"),
+    (ModelKind::Rigid, "exp_rk4"),
     (ModelKind::Perturbation, "rk4"),
     (ModelKind::Perturbation, "dopri5"),
+    (ModelKind::Perturbation, "exp_rk4"),
     (ModelKind::Perturbation, "split"),
     (ModelKind::Full, "rk4"),
     (ModelKind::Full, "dopri5"),
+    (ModelKind::Full, "exp_rk4"),
 ];
 
 fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Chart {

@@ -78,11 +78,14 @@ fn chart_writes_csv_and_charts() {
     for (m, i) in [
         ("rigid", "rk4"),
         ("rigid", "dopri5"),
+        ("rigid", "exp_rk4"),
         ("perturbation", "rk4"),
         ("perturbation", "dopri5"),
+        ("perturbation", "exp_rk4"),
         ("perturbation", "split"),
         ("full", "rk4"),
         ("full", "dopri5"),
+        ("full", "exp_rk4"),
     ] {
         assert!(
             rows.iter()
@@ -105,16 +108,27 @@ fn chart_writes_csv_and_charts() {
         .map(|r| r[modes].parse::<usize>().unwrap())
         .max()
         .unwrap();
-    let full_dp: Vec<(f64, f64)> = rows
-        .iter()
-        .filter(|r| {
-            &r[method] == "full"
-                && &r[integ] == "dopri5"
-                && &r[status] == "ok"
-                && r[modes].parse::<usize>().unwrap() == n_max
-        })
-        .map(|r| (r[setting].parse().unwrap(), r[tip].parse().unwrap()))
-        .collect();
+    let full_runs = |with: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter(|r| {
+                &r[method] == "full"
+                    && &r[integ] == with
+                    && &r[status] == "ok"
+                    && r[modes].parse::<usize>().unwrap() == n_max
+            })
+            .map(|r| (r[setting].parse().unwrap(), r[tip].parse().unwrap()))
+            .collect()
+    };
+    // Exponential RK4 runs at every step of its ladder (the stiff modes are in its linear
+    // part), and halving the coarsest step gains more than order 3 would (measured 19×; finer
+    // steps reach the round-off floor near 1e-16 m).
+    let full_exp = full_runs("exp_rk4");
+    assert_eq!(full_exp.len(), 4, "{full_exp:?}");
+    assert!(
+        full_exp[1].1 < full_exp[0].1 / 8.0 && full_exp[3].1 < 1e-2 * full_exp[0].1,
+        "exp_rk4 error did not fall as h⁴: {full_exp:?}"
+    );
+    let full_dp = full_runs("dopri5");
     assert!(full_dp.len() >= 4, "{full_dp:?}");
     let (loose, tight) = (full_dp[0].1, full_dp.last().unwrap().1);
     assert!(tight < 1e-3 * loose, "{full_dp:?}");

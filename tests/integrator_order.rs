@@ -2,14 +2,18 @@
 //! (run at a fixed step) at order 5. Mass-centre beam translating, spinning at 1 rad/s, first
 //! mode (90 rad/s) deflected, 1 s; the reference is adaptive Dormand–Prince at rtol 1e-13.
 //!
-//! Measured: RK4 slope 3.94, Dormand–Prince 5.07. With the second mode (248 rad/s) excited as
+//! Exponential RK4 at order 4 as well, over steps ten times larger.
+//!
+//! Measured: RK4 slope 3.94, Dormand–Prince 5.07, exponential RK4 4.05 (3.3e-8 at h = 1e-2 s down
+//! to 7.0e-12 at 1.25e-3 s, where RK4 at 1e-3 s errs by 9.6e-6: the 90 rad/s mode is exact in
+//! its linear part). With the second mode (248 rad/s) excited as
 //! well, Dormand–Prince measured 6.05–6.4 over h = 4e-3 … 1.25e-4: its error on that oscillation
 //! is not yet in the h⁵ regime there, so that case is not used.
 mod common;
 
 use common::*;
 use quasiflex_bodies::models::PlanarBeam;
-use quasiflex_runtime::{Dopri5, Integrator, LoadProfile, LoadSet, Rk4};
+use quasiflex_runtime::{Dopri5, ExpRk4, Integrator, LoadProfile, LoadSet, Rk4};
 
 fn error_at_end(integ: &impl Integrator, reference: &(V, V)) -> f64 {
     let (y, x) = init();
@@ -70,4 +74,15 @@ fn dopri5_is_fifth_order() {
         Box::new(move |r| error_at_end(&fixed_dopri5(h), r))
     });
     assert!((s - 5.0).abs() < 0.2, "slope {s}");
+}
+
+/// Exponential RK4 with `L` frozen at the initial (spinning, deflected) state: fourth order in
+/// what `L` leaves out, at steps up to 1e-2 s where explicit RK4 on the 16-mode body is unstable.
+#[test]
+fn exp_rk4_is_fourth_order() {
+    let hs = [1e-2, 5e-3, 2.5e-3, 1.25e-3];
+    let s = measure("exp_rk4", &hs, |h| {
+        Box::new(move |r| error_at_end(&ExpRk4::new(h), r))
+    });
+    assert!((s - 4.0).abs() < 0.3, "slope {s}");
 }

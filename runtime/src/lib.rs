@@ -5,6 +5,7 @@
 //!   quasi-coordinates, the zero-order (rigid) model, the first-order (linear time-varying) model
 //!   and the reconstruction of the total motion (THEORY 3.4, 4.4–4.6);
 //! * integrators ([`ode`]): fixed-step RK4 and adaptive Dormand–Prince 5(4) with dense output;
+//!   the exponential RK4 that integrates the stiff linear part exactly ([`exponential`]);
 //! * adapters that turn models into ODEs, including the perturbation driver that advances zero
 //!   and first order together as one system (THEORY 4.10) ([`driver`]);
 //! * load profiles ([`loads`]), monitors of conservation and validity ([`monitor`], THEORY 6.2, 7)
@@ -17,6 +18,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod driver;
+pub mod exponential;
 pub mod linalg;
 pub mod loads;
 pub mod model;
@@ -26,6 +28,7 @@ pub mod scene;
 pub mod split;
 
 pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
+pub use exponential::ExpRk4;
 pub use linalg::{Factorization, jacobian_fd};
 pub use loads::{LoadProfile, LoadSet, Loads, NoLoads};
 pub use model::{

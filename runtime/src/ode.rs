@@ -115,7 +115,7 @@ pub enum IntegrateError {
 }
 
 impl IntegrateError {
-    fn from_rhs(e: RhsError, t: f64) -> Self {
+    pub(crate) fn from_rhs(e: RhsError, t: f64) -> Self {
         match e {
             RhsError::SingularMassMatrix => Self::SingularMassMatrix { t },
             RhsError::NonFinite { what } => Self::NonFinite {
@@ -158,7 +158,7 @@ pub trait Integrator {
         O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>;
 }
 
-fn check_outputs(t0: f64, t_out: &[f64]) -> Result<(), IntegrateError> {
+pub(crate) fn check_outputs(t0: f64, t_out: &[f64]) -> Result<(), IntegrateError> {
     if !t0.is_finite() {
         return Err(IntegrateError::InvalidSetting {
             reason: format!("start time {t0} is not finite"),
@@ -178,7 +178,7 @@ fn check_outputs(t0: f64, t_out: &[f64]) -> Result<(), IntegrateError> {
     Ok(())
 }
 
-fn first_non_finite<const N: usize>(y: &SVector<f64, N>) -> Option<usize> {
+pub(crate) fn first_non_finite<const N: usize>(y: &SVector<f64, N>) -> Option<usize> {
     y.iter().position(|v| !v.is_finite())
 }
 

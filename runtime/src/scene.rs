@@ -6,7 +6,7 @@
 //! output_interval = 0.01   # s
 //! model = "perturbation"   # rigid | perturbation | full
 //! [integrator]
-//! method = "dopri5"        # or "rk4" with `step`
+//! method = "dopri5"        # or "rk4" / "exp_rk4" with `step`
 //! rtol = 1e-9
 //! atol = 1e-12
 //! [initial]
@@ -25,6 +25,7 @@
 //! Parsing checks the shape of the file (unknown keys, types); [`Scene::validate`] checks it
 //! against a body (number of modes, load names). Every error names the offending key.
 
+use crate::exponential::ExpRk4;
 use crate::loads::{LoadProfile, LoadSet};
 use crate::monitor::ValidityThresholds;
 use crate::ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, Rk4};
@@ -68,6 +69,11 @@ pub enum IntegratorSpec {
         /// Step, s.
         step: f64,
     },
+    /// Fixed-step exponential RK4 (ETDRK4) with the stiff linear part frozen at the start.
+    ExpRk4 {
+        /// Step, s.
+        step: f64,
+    },
 }
 
 impl IntegratorSpec {
@@ -84,7 +90,7 @@ impl IntegratorSpec {
                 max_steps: max_steps.unwrap_or(Dopri5::DEFAULT_MAX_STEPS),
                 ..Dopri5::new(rtol, atol)
             }),
-            Self::Rk4 { .. } => None,
+            Self::Rk4 { .. } | Self::ExpRk4 { .. } => None,
         }
     }
 
@@ -92,7 +98,7 @@ impl IntegratorSpec {
     pub fn rk4(&self) -> Option<Rk4> {
         match *self {
             Self::Rk4 { step } => Some(Rk4::new(step)),
-            Self::Dopri5 { .. } => None,
+            Self::Dopri5 { .. } | Self::ExpRk4 { .. } => None,
         }
     }
 }
@@ -111,10 +117,13 @@ impl Integrator for IntegratorSpec {
         S: OdeSystem<N>,
         O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
     {
-        match (self.dopri5(), self.rk4()) {
-            (Some(dp), _) => dp.integrate(sys, t0, y0, t_out, observer),
-            (None, Some(rk)) => rk.integrate(sys, t0, y0, t_out, observer),
-            (None, None) => unreachable!("every IntegratorSpec is one of the two"),
+        match *self {
+            Self::Dopri5 { .. } => self
+                .dopri5()
+                .expect("a Dopri5 spec")
+                .integrate(sys, t0, y0, t_out, observer),
+            Self::Rk4 { step } => Rk4::new(step).integrate(sys, t0, y0, t_out, observer),
+            Self::ExpRk4 { step } => ExpRk4::new(step).integrate(sys, t0, y0, t_out, observer),
         }
     }
 }
@@ -331,7 +340,9 @@ impl Scene {
                     positive("integrator.h_max", h)?;
                 }
             }
-            IntegratorSpec::Rk4 { step } => positive("integrator.step", step)?,
+            IntegratorSpec::Rk4 { step } | IntegratorSpec::ExpRk4 { step } => {
+                positive("integrator.step", step)?
+            }
         }
         let i = &self.initial;
         for (key, v) in [("initial.r", &i.r), ("initial.v", &i.v)] {
