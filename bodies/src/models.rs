@@ -10,8 +10,8 @@
 
 use nalgebra::{SMatrix, SVector};
 use quasiflex_runtime::{
-    FirstOrderModel, FullModel, Momentum, OperatingPoint, Reconstruct, ValiditySample,
-    ZeroOrderModel,
+    FirstOrderModel, FullModel, Momentum, OperatingPoint, PerturbationParts, Reconstruct,
+    ValiditySample, ZeroOrderModel,
 };
 
 /// Everything a planar generated body offers the runtime, with `NQ = 3 + N_MODES` coordinates.
@@ -259,6 +259,20 @@ macro_rules! planar_body {
                 ydot1: &mut SVector<f64, { crate::$module::NQ }>,
             ) {
                 crate::$module::first_kinematics(at.y0, at.x0, y1, x1, ydot1);
+            }
+            fn perturbation_rates(
+                &self,
+                (y0, x0, y1, x1): &PerturbationParts<3, 3, { crate::$module::NQ }, { crate::$module::NQ }>,
+                u: &[f64],
+                (yd0, xd0, yd1, xd1): &mut PerturbationParts<
+                    3,
+                    3,
+                    { crate::$module::NQ },
+                    { crate::$module::NQ },
+                >,
+            ) -> Option<()> {
+                crate::$module::perturbation_rates(y0, x0, y1, x1, u, yd0, xd0, yd1, xd1);
+                Some(())
             }
         }
 

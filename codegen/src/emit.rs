@@ -538,9 +538,16 @@ impl<'a> FnEmitter<'a> {
             quote!()
         };
         let tail = ret.unwrap_or_default();
+        // Inputs and outputs are all parameters; Clippy's default limit is 7.
+        let allow = if params.len() > 7 {
+            quote!(#[allow(clippy::too_many_arguments)])
+        } else {
+            quote!()
+        };
         Ok(quote! {
             #[doc = #doc]
             #[inline]
+            #allow
             pub fn #fname(#(#params),*) #sig_ret {
                 #(#body)*
                 #tail

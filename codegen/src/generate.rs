@@ -214,6 +214,25 @@ fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), Emit
         "`C1 = M_qq⁻¹ M_reᵀ` (n×3): the elastic accelerations are `h − C1 a` for the rigid ones `a`.",
     )?;
     let (n_l, nq_l) = (lit(n), lit(nq));
+    // `ẋ_e = h − C1 a`, with the structural zeros of `C1` left out (all of it for a body
+    // whose modes do not couple to the rigid motion through the mass matrix).
+    let rigid = [quote!(a0), quote!(a1), quote!(a2)];
+    let elastic: Vec<TokenStream> = sc
+        .c1
+        .iter()
+        .enumerate()
+        .map(|(i, row)| {
+            let (il, ol) = (lit(i), lit(3 + i));
+            let terms: Vec<TokenStream> = (0..3)
+                .filter(|&k| row[k] != 0.0)
+                .map(|k| {
+                    let (kl, ak) = (lit(k), &rigid[k]);
+                    quote!(- SCHUR_C1[#il][#kl] * #ak)
+                })
+                .collect();
+            quote!(xdot[#ol] = h[#il] #(#terms)*;)
+        })
+        .collect();
     cx.module.item(quote! {
         /// Full model (quasi-coordinates): `ẋ = M(y)⁻¹ f(y, x, u)` by block elimination. The
         /// elastic block `M_qq` and the rigid–elastic coupling are constant, so their inverse
@@ -227,17 +246,37 @@ fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), Emit
             let mut g = SVector::<f64, 3>::zeros();
             let mut h = SVector::<f64, #n_l>::zeros();
             full_schur(y, x, u, &mut s, &mut g, &mut h);
-            let Some(ch) = s.cholesky() else {
+            // Cholesky of the 3×3 complement, unrolled (a generic factorisation costs more
+            // than everything else here).
+            let d0 = s[(0, 0)];
+            if d0 <= 0.0 || d0.is_nan() {
                 return false;
-            };
-            let a = ch.solve(&g);
-            xdot[0] = a[0];
-            xdot[1] = a[1];
-            xdot[2] = a[2];
-            for (i, c) in SCHUR_C1.iter().enumerate() {
-                xdot[3 + i] = h[i] - (c[0] * a[0] + c[1] * a[1] + c[2] * a[2]);
             }
-            xdot.iter().all(|v| v.is_finite())
+            let l00 = d0.sqrt();
+            let (l10, l20) = (s[(1, 0)] / l00, s[(2, 0)] / l00);
+            let d1 = s[(1, 1)] - l10 * l10;
+            if d1 <= 0.0 || d1.is_nan() {
+                return false;
+            }
+            let l11 = d1.sqrt();
+            let l21 = (s[(2, 1)] - l20 * l10) / l11;
+            let d2 = s[(2, 2)] - l20 * l20 - l21 * l21;
+            if d2 <= 0.0 || d2.is_nan() {
+                return false;
+            }
+            let l22 = d2.sqrt();
+            let z0 = g[0] / l00;
+            let z1 = (g[1] - l10 * z0) / l11;
+            let z2 = (g[2] - l20 * z0 - l21 * z1) / l22;
+            let a2 = z2 / l22;
+            let a1 = (z1 - l21 * a2) / l11;
+            let a0 = (z0 - l10 * a1 - l20 * a2) / l00;
+            xdot[0] = a0;
+            xdot[1] = a1;
+            xdot[2] = a2;
+            #(#elastic)*
+            // Non-finite values have the all-ones exponent; a branch-free OR vectorises.
+            !xdot.iter().fold(false, |bad, v| bad | (v.to_bits() & 0x7ff0_0000_0000_0000 == 0x7ff0_0000_0000_0000))
         }
     });
     Ok(())
@@ -412,6 +451,33 @@ pub fn emit_planar(
         pert_args,
         vec![Ctx::vecout("out", &model.momentum_1)],
     )?;
+    if let Some(rates) = &model.perturbation_rates {
+        let (z, f) = (&model.quasi.zero.syms, &model.quasi.first.syms);
+        let (n0y, n0x, n1y) = (z.y.len(), z.x.len(), f.y.len());
+        let (r0y, rest) = rates.split_at(n0y);
+        let (r0x, rest) = rest.split_at(n0x);
+        let (r1y, r1x) = rest.split_at(n1y);
+        cx.f(
+            "perturbation_rates",
+            "The perturbation model's whole right-hand side (THEORY 4.10): `ẏ0`, `ẋ0 = M0⁻¹ f0` \
+             and `ẏ1`, `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` at that `ẋ0`, both constant mass matrices \
+             factored when this file was generated, in one function so that the two orders \
+             share their subexpressions.",
+            vec![
+                vec_arg("y0", &z.y),
+                vec_arg("x0", &z.x),
+                vec_arg("y1", &f.y),
+                vec_arg("x1", &f.x),
+                cx.u.clone(),
+            ],
+            vec![
+                Ctx::vecout("ydot0", r0y),
+                Ctx::vecout("xdot0", r0x),
+                Ctx::vecout("ydot1", r1y),
+                Ctx::vecout("xdot1", r1x),
+            ],
+        )?;
+    }
     let module = cx.module;
     let code = module.render()?;
     Ok(GeneratedModule {

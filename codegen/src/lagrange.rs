@@ -135,6 +135,12 @@ pub struct PlanarModel {
     /// Block elimination for the quasi full model, when its structure allows (it always does
     /// for planar bodies; `None` would mean the generic factorisation).
     pub schur: Option<SchurSolve>,
+    /// The whole perturbation right-hand side `[ẏ0; ẋ0; ẏ1; ẋ1]` (THEORY 4.10) in
+    /// `(y0, x0, y1, x1, u)`: `ẋ0 = M0⁻¹ f0` with the constant `M0` factored here and put in
+    /// for the `ẋ0` that the first-order coefficients read, so that one function shares every
+    /// subexpression of both orders (the attitude's sine and cosine, `ω0²`, the loads). `None`
+    /// unless both `M0` and `M̂0` are state-free and positive definite.
+    pub perturbation_rates: Option<Vec<Id>>,
 }
 
 impl PlanarModel {
@@ -583,6 +589,7 @@ pub fn derive_planar(
     let schur = schur_solve(&mut a, &c.list, &quasi, n);
     let momentum_1 = momentum.map(|m| first_order_part(&mut a, &quasi, m));
     quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
+    let perturbation_rates = perturbation_rates(&mut a, &c.list, &quasi);
 
     Ok(PlanarModel {
         arena: a,
@@ -598,7 +605,50 @@ pub fn derive_planar(
         momentum,
         momentum_1,
         schur,
+        perturbation_rates,
     })
+}
+
+/// The numeric value of a square state-free matrix (row-major exprs), `None` if it depends on
+/// the state.
+fn constant_matrix(a: &Arena, consts: &[BodyConst], m: &[Id], n: usize) -> Option<Vec<Vec<f64>>> {
+    let mut env = vec![0.0; a.n_syms()];
+    let mut is_const = vec![false; a.n_syms()];
+    for c in consts {
+        env[c.sym.index()] = c.value;
+        is_const[c.sym.index()] = true;
+    }
+    let mut out = vec![vec![0.0; n]; n];
+    for (r, row) in out.iter_mut().enumerate() {
+        for (c, slot) in row.iter_mut().enumerate() {
+            let e = m[r * n + c];
+            if !a.free_syms(e).iter().all(|s| is_const[s.index()]) {
+                return None;
+            }
+            *slot = a.eval(e, &env).ok()?;
+        }
+    }
+    Some(out)
+}
+
+/// See [`PlanarModel::perturbation_rates`].
+fn perturbation_rates(a: &mut Arena, consts: &[BodyConst], form: &Form) -> Option<Vec<Id>> {
+    let z = &form.zero;
+    let accel1 = form.first.accel.as_ref()?;
+    let l = crate::body::cholesky(&constant_matrix(a, consts, &z.mass, z.syms.x.len())?)?;
+    let xdot0 = solve_with_factor(a, &l, &z.forcing);
+    let map: BTreeMap<Sym, Id> = z
+        .syms
+        .xd
+        .iter()
+        .copied()
+        .zip(xdot0.iter().copied())
+        .collect();
+    let mut out = z.kinematics.clone();
+    out.extend(&xdot0);
+    out.extend(&form.first.kinematics);
+    out.extend(a.subs_all(accel1, &map));
+    Some(out)
 }
 
 /// `A⁻¹ b` for symbolic `b`, with `A = L Lᵀ` numeric: forward and back substitution (backward
@@ -638,22 +688,7 @@ fn solve_with_factor(a: &mut Arena, l: &[Vec<f64>], b: &[Id]) -> Vec<Id> {
 fn first_order_accel(a: &mut Arena, consts: &[BodyConst], form: &Form) -> Option<Vec<Id>> {
     let f = &form.first;
     let nq = f.syms.x.len();
-    let mut env = vec![0.0; a.n_syms()];
-    let mut is_const = vec![false; a.n_syms()];
-    for c in consts {
-        env[c.sym.index()] = c.value;
-        is_const[c.sym.index()] = true;
-    }
-    let mut m = vec![vec![0.0; nq]; nq];
-    for (r, row) in m.iter_mut().enumerate() {
-        for (c, slot) in row.iter_mut().enumerate() {
-            let e = f.mass[r * nq + c];
-            if !a.free_syms(e).iter().all(|s| is_const[s.index()]) {
-                return None;
-            }
-            *slot = a.eval(e, &env).ok()?;
-        }
-    }
+    let m = constant_matrix(a, consts, &f.mass, nq)?;
     let l = crate::body::cholesky(&m)?;
     let y1: Vec<Id> = f.syms.y.iter().map(|&s| a.sym(s)).collect();
     let x1: Vec<Id> = f.syms.x.iter().map(|&s| a.sym(s)).collect();

@@ -31,7 +31,15 @@ pub enum DriverError {
 }
 
 fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
-    if v.iter().all(|x| x.is_finite()) {
+    // Infinite and NaN are the all-ones exponent. A branch-free OR over the bits vectorises;
+    // an early-exit scan or a float sum (kept in order) does not, and this runs five times per
+    // right-hand side.
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let bad = v
+        .as_slice()
+        .iter()
+        .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT));
+    if !bad {
         Ok(())
     } else {
         Err(RhsError::NonFinite { what })
@@ -253,7 +261,8 @@ where
 /// 2. evaluates the first-order coefficients at `(y0, x0, ẋ0, u)` and solves
 ///    `M̂0 ẋ1 = d − D x1 − K̂ y1` (P7), plus the kinematics (P11).
 ///
-/// `M0r` and `M̂0` are constant in quasi-coordinates and factorised once, at construction.
+/// `M0r` and `M̂0` are constant in quasi-coordinates and factorised once, at construction;
+/// the rigid `M0r` (at most 6×6) is kept as its inverse, so a zero-order solve is one product.
 pub struct PerturbationOde<
     Z,
     F,
@@ -270,7 +279,7 @@ pub struct PerturbationOde<
     pub first: F,
     /// The load profiles.
     pub loads: L,
-    pub(crate) m0r: Factorization<NX0>,
+    pub(crate) m0r_inv: SMatrix<f64, NX0, NX0>,
     pub(crate) m0hat: Factorization<NX1>,
     pub(crate) u: Vec<f64>,
 }
@@ -310,6 +319,14 @@ where
         let mut m = SMatrix::zeros();
         zero.mass_matrix(&mut m);
         let m0r = Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M0r" })?;
+        let mut m0r_inv = SMatrix::<f64, NX0, NX0>::identity();
+        for mut c in m0r_inv.column_iter_mut() {
+            let mut col = c.clone_owned();
+            if !m0r.solve_mut(&mut col) {
+                return Err(DriverError::SingularMassMatrix { which: "M0r" });
+            }
+            c.copy_from(&col);
+        }
         let mut m = SMatrix::zeros();
         first.mass_matrix(&mut m);
         let m0hat =
@@ -318,7 +335,7 @@ where
             zero,
             first,
             loads,
-            m0r,
+            m0r_inv,
             m0hat,
             u,
         })
@@ -372,48 +389,26 @@ where
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
         check_finite(z, "state")?;
-        let (y0, x0, y1, x1) = Self::parts(z);
+        let state = Self::parts(z);
         self.loads.eval_into(t, &mut self.u);
-
-        // Zero order first: the first-order coefficients need ẋ0.
-        let mut ydot0 = SVector::<f64, NY0>::zeros();
-        self.zero.kinematics(&y0, &x0, &mut ydot0);
-        let mut xdot0 = SVector::<f64, NX0>::zeros();
-        self.zero.forcing(&y0, &x0, &self.u, &mut xdot0);
-        if !self.m0r.solve_mut(&mut xdot0) {
-            return Err(RhsError::SingularMassMatrix);
-        }
-        check_finite(&ydot0, "ẏ0")?;
-        check_finite(&xdot0, "ẋ0")?;
-
-        let at = OperatingPoint {
-            t,
-            y0: &y0,
-            x0: &x0,
-            xdot0: &xdot0,
-            u: &self.u,
-        };
-        let mut xdot1 = SVector::<f64, NX1>::zeros();
+        let mut rates = (
+            SVector::zeros(),
+            SVector::zeros(),
+            SVector::zeros(),
+            SVector::zeros(),
+        );
         if self
             .first
-            .accelerations(&at, &y1, &x1, &mut xdot1)
+            .perturbation_rates(&state, &self.u, &mut rates)
             .is_none()
         {
-            let mut d = SMatrix::<f64, NX1, NX1>::zeros();
-            self.first.damping(&at, &mut d);
-            let mut k = SMatrix::<f64, NX1, NY1>::zeros();
-            self.first.stiffness(&at, &mut k);
-            self.first.forcing(&at, &mut xdot1);
-            xdot1 -= d * x1 + k * y1;
-            if !self.m0hat.solve_mut(&mut xdot1) {
-                return Err(RhsError::SingularMassMatrix);
-            }
+            self.compose_rates(t, &state, &mut rates)?;
         }
-        let mut ydot1 = SVector::<f64, NY1>::zeros();
-        self.first.kinematics(&at, &y1, &x1, &mut ydot1);
+        let (ydot0, xdot0, ydot1, xdot1) = rates;
+        check_finite(&ydot0, "ẏ0")?;
+        check_finite(&xdot0, "ẋ0")?;
         check_finite(&ydot1, "ẏ1")?;
         check_finite(&xdot1, "ẋ1")?;
-
         dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot0);
         dz.fixed_rows_mut::<NX0>(NY0).copy_from(&xdot0);
         dz.fixed_rows_mut::<NY1>(NY0 + NX0).copy_from(&ydot1);
@@ -423,6 +418,57 @@ where
 
     fn factorizations(&self) -> usize {
         2
+    }
+}
+
+impl<
+    Z,
+    F,
+    L,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const N: usize,
+> PerturbationOde<Z, F, L, NY0, NX0, NY1, NX1, N>
+where
+    Z: ZeroOrderModel<NY0, NX0>,
+    F: FirstOrderModel<NY0, NX0, NY1, NX1>,
+    L: Loads,
+{
+    /// The right-hand side from the zero-order model and the first-order one's terms, for
+    /// models without [`FirstOrderModel::perturbation_rates`] (loads already in `self.u`).
+    fn compose_rates(
+        &mut self,
+        t: f64,
+        (y0, x0, y1, x1): &PerturbationParts<NY0, NX0, NY1, NX1>,
+        (ydot0, xdot0, ydot1, xdot1): &mut PerturbationParts<NY0, NX0, NY1, NX1>,
+    ) -> Result<(), RhsError> {
+        // Zero order first: the first-order coefficients need ẋ0.
+        self.zero.kinematics(y0, x0, ydot0);
+        let mut f0 = SVector::<f64, NX0>::zeros();
+        self.zero.forcing(y0, x0, &self.u, &mut f0);
+        *xdot0 = self.m0r_inv * f0;
+        let at = OperatingPoint {
+            t,
+            y0,
+            x0,
+            xdot0,
+            u: &self.u,
+        };
+        if self.first.accelerations(&at, y1, x1, xdot1).is_none() {
+            let mut d = SMatrix::<f64, NX1, NX1>::zeros();
+            self.first.damping(&at, &mut d);
+            let mut k = SMatrix::<f64, NX1, NY1>::zeros();
+            self.first.stiffness(&at, &mut k);
+            self.first.forcing(&at, xdot1);
+            *xdot1 -= d * x1 + k * y1;
+            if !self.m0hat.solve_mut(xdot1) {
+                return Err(RhsError::SingularMassMatrix);
+            }
+        }
+        self.first.kinematics(&at, y1, x1, ydot1);
+        Ok(())
     }
 }
 

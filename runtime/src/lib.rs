@@ -27,7 +27,7 @@ pub mod ode;
 pub mod scene;
 pub mod split;
 
-pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
+pub use driver::{DriverError, FullOde, PerturbationOde, PerturbationParts, RigidOde};
 pub use exponential::ExpRk4;
 pub use linalg::{Factorization, jacobian_fd};
 pub use loads::{LoadProfile, LoadSet, Loads, NoLoads};

@@ -12,6 +12,7 @@
 //! The methods are autonomous in time: time enters only through the load magnitudes `u`, which
 //! the driver evaluates from the scene's load profiles.
 
+use crate::driver::PerturbationParts;
 use nalgebra::{SMatrix, SVector};
 
 /// Linear and angular momentum of the body, inertial components.
@@ -184,6 +185,19 @@ pub trait FirstOrderModel<const NY0: usize, const NX0: usize, const NY1: usize, 
         x1: &SVector<f64, NX1>,
         ydot1: &mut SVector<f64, NY1>,
     );
+
+    /// The whole perturbation right-hand side `(ẏ0, ẋ0, ẏ1, ẋ1)` at `(y0, x0, y1, x1)` in one
+    /// call, for a model that is also the body's zero-order model (a generated body emits it
+    /// as one function, so both orders share their subexpressions). It must equal what the
+    /// driver composes from [`ZeroOrderModel`] and the methods above; `None`: compose.
+    fn perturbation_rates(
+        &self,
+        _state: &PerturbationParts<NY0, NX0, NY1, NX1>,
+        _u: &[f64],
+        _rates: &mut PerturbationParts<NY0, NX0, NY1, NX1>,
+    ) -> Option<()> {
+        None
+    }
 }
 
 /// Size measures of the first-order motion that decide whether it is still valid (THEORY 6.2).

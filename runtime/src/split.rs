@@ -49,12 +49,9 @@ where
         self.loads.eval_into(t, &mut self.u);
         let mut yd = SVector::zeros();
         self.zero.kinematics(y0, x0, &mut yd);
-        let mut xd = SVector::zeros();
-        self.zero.forcing(y0, x0, &self.u, &mut xd);
-        if !self.m0r.solve_mut(&mut xd) {
-            return Err(IntegrateError::SingularMassMatrix { t });
-        }
-        Ok((yd, xd))
+        let mut f = SVector::zeros();
+        self.zero.forcing(y0, x0, &self.u, &mut f);
+        Ok((yd, self.m0r_inv * f))
     }
 
     /// `A`, `b` of the first-order system at the zero-order state `(y0, x0)` at `t`.
