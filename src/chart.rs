@@ -435,6 +435,9 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
     );
 
     write_csv(&args.out.join("work_precision.csv"), &rows)?;
+    let summary = summary(&rows, ref_modes);
+    print!("{summary}");
+    crate::run::write_atomic(&args.out.join("summary.md"), summary.as_bytes())?;
     let title_scene = args
         .scene
         .file_name()
@@ -462,8 +465,8 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
 }
 
 fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
-    let mut w =
-        csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))?;
+    // Built in memory and written with a rename: never a half-written CSV.
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record([
         "method",
         "integrator",
@@ -507,8 +510,90 @@ fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
         };
         w.write_record(head.iter().chain(&tail))?;
     }
-    w.flush()?;
-    Ok(())
+    let bytes = w
+        .into_inner()
+        .map_err(|e| anyhow::anyhow!("building the CSV: {e}"))?;
+    crate::run::write_atomic(path, &bytes)
+}
+
+/// A run as the summary names it: `full + exp_rk4 h = 1e-2 s, 16 modes, 1.33 ms`.
+fn describe(r: &Row, m: &Measured) -> String {
+    let setting = if r.case.integrator == "dopri5" {
+        format!("rtol {:.0e}", r.case.setting)
+    } else {
+        format!("h = {:.0e} s", r.case.setting)
+    };
+    format!(
+        "{} + {} {setting}, {} modes, {:.2} ms",
+        model_name(r.case.model),
+        r.case.integrator,
+        r.modes,
+        m.wall * 1e3
+    )
+}
+
+/// The cheapest successful run among `rows` that `keep` accepts.
+fn cheapest(rows: &[Row], keep: impl Fn(&Row, &Measured) -> bool) -> Option<(&Row, &Measured)> {
+    rows.iter()
+        .filter_map(|r| r.result.as_ref().ok().map(|m| (r, m)))
+        .filter(|(r, m)| keep(r, m))
+        .min_by(|a, b| a.1.wall.total_cmp(&b.1.wall))
+}
+
+/// Markdown: which run is cheapest at each tip-error band, and the perturbation model against
+/// the full one at ten times the perturbation model's own error (issue 5's comparison).
+fn summary(rows: &[Row], ref_modes: usize) -> String {
+    let mut out = String::new();
+    let name = |x: Option<(&Row, &Measured)>| x.map_or("none".to_string(), |(r, m)| describe(r, m));
+    let _ = writeln!(
+        out,
+        "\n| tip error ≤ (relative) | cheapest run | cheapest full-model run |\n|---|---|---|"
+    );
+    for band in [1e-1, 1e-2, 1e-3, 1e-5, 1e-7, 1e-9, 1e-11] {
+        let all = cheapest(rows, |_, m| m.tip_rel <= band);
+        let full = cheapest(rows, |r, m| {
+            r.case.model == ModelKind::Full && m.tip_rel <= band
+        });
+        let _ = writeln!(out, "| {band:.0e} | {} | {} |", name(all), name(full));
+    }
+    // The perturbation model's own error: its smallest difference from the full model at the
+    // reference's mode count (a bound: integrator error is in it too).
+    let _ = writeln!(
+        out,
+        "\n| at {ref_modes} modes | perturbation's own error | level (×10) | cheapest perturbation run | \
+         cheapest full run | full / perturbation wall |\n|---|---|---|---|---|---|"
+    );
+    let at_ref = |r: &Row, model: ModelKind| r.modes == ref_modes && r.case.model == model;
+    for (what, err) in [
+        (
+            "tip (m)",
+            (|m: &Measured| m.tip_err_same) as fn(&Measured) -> f64,
+        ),
+        ("θ (rad)", |m: &Measured| m.theta_err),
+    ] {
+        let own = rows
+            .iter()
+            .filter(|r| at_ref(r, ModelKind::Perturbation))
+            .filter_map(|r| r.result.as_ref().ok())
+            .map(err)
+            .fold(f64::INFINITY, f64::min);
+        let level = 10.0 * own;
+        let pert = cheapest(rows, |r, m| {
+            at_ref(r, ModelKind::Perturbation) && err(m) <= level
+        });
+        let full = cheapest(rows, |r, m| at_ref(r, ModelKind::Full) && err(m) <= level);
+        let ratio = match (pert, full) {
+            (Some((_, p)), Some((_, f))) => format!("{:.2}", f.wall / p.wall),
+            _ => "—".into(),
+        };
+        let _ = writeln!(
+            out,
+            "| {what} | {own:.2e} | {level:.2e} | {} | {} | {ratio} |",
+            name(pert),
+            name(full)
+        );
+    }
+    out
 }
 
 /// The (method, integrator) pairs in chart order.

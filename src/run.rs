@@ -426,7 +426,7 @@ impl Recorder {
 
 /// Write `bytes` to `path` through a temporary file in the same directory and a rename, so
 /// `path` is either the old file or the complete new one.
-fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),

@@ -63,6 +63,10 @@ fn chart_writes_csv_and_charts() {
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("reference convergence"), "{stdout}");
+    // The winners and the perturbation-against-full comparison, as printed.
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(stdout.contains(&summary), "summary.md is what was printed");
+    assert!(summary.contains("| 1e-3 | ") && summary.contains("| θ (rad) | "), "{summary}");
 
     let mut rdr = csv::Reader::from_path(out.join("work_precision.csv")).unwrap();
     let h = rdr.headers().unwrap().clone();

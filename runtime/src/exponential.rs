@@ -13,9 +13,9 @@
 //! frequencies (THEORY 6.2), the same condition under which the perturbation model holds.
 //!
 //! Cost: `L` is block diagonal after a permutation when modes do not couple through it (the
-//! mass-centre beam: one 2×2 block per mode), so the operators are stored sparse and their
-//! exponentials are taken block by block; a step costs four right-hand sides plus sparse
-//! products.
+//! mass-centre beam: one 2×2 block per mode), so the operators are stored on that pattern and
+//! their exponentials are taken block by block; a step costs four right-hand sides plus eight
+//! passes over the pattern.
 
 use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, first_non_finite,
@@ -45,59 +45,46 @@ impl ExpRk4 {
     }
 }
 
-/// A sparse `N×N` operator in compressed rows (exact zeros dropped).
-#[derive(Debug, Clone, Default)]
-struct Sparse {
-    row_start: Vec<usize>,
-    col: Vec<usize>,
-    val: Vec<f64>,
-}
-
-impl Sparse {
-    fn from_rows(rows: &[Vec<(usize, f64)>]) -> Self {
-        let mut s = Self::default();
-        for row in rows {
-            s.row_start.push(s.col.len());
-            for &(j, v) in row {
-                if v != 0.0 {
-                    s.col.push(j);
-                    s.val.push(v);
-                }
-            }
-        }
-        s.row_start.push(s.col.len());
-        s
-    }
-
-    /// `out += scale · A x`.
-    fn mul_add<const N: usize>(&self, x: &SVector<f64, N>, scale: f64, out: &mut SVector<f64, N>) {
-        for i in 0..N {
-            let mut acc = 0.0;
-            for k in self.row_start[i]..self.row_start[i + 1] {
-                acc += self.val[k] * x[self.col[k]];
-            }
-            out[i] += scale * acc;
-        }
-    }
-
-    fn mul<const N: usize>(&self, x: &SVector<f64, N>) -> SVector<f64, N> {
-        let mut out = SVector::zeros();
-        self.mul_add(x, 1.0, &mut out);
-        out
-    }
-}
-
-/// The operators of one step size: `L`, `e^{hL}`, `e^{hL/2}`, `(h/2) φ1(hL/2)` and the
+/// Indices into [`Operators`]'s values: `L`, `e^{hL}`, `e^{hL/2}`, `(h/2) φ1(hL/2)` and the
 /// final-stage weights `h(φ1 − 3φ2 + 4φ3)`, `2h(φ2 − 2φ3)`, `h(4φ3 − φ2)` (all at `hL`).
+const L: usize = 0;
+const E: usize = 1;
+const E_HALF: usize = 2;
+const P_HALF: usize = 3;
+const W_U: usize = 4;
+const W_AB: usize = 5;
+const W_C: usize = 6;
+const N_OPS: usize = 7;
+
+/// The operators of one step size, all on the block pattern of `L` (dense within a block,
+/// zero across blocks), in compressed rows with the seven values side by side, so that a
+/// stage's sum of products is one pass over the pattern.
 struct Operators {
     h: f64,
-    l: Sparse,
-    e: Sparse,
-    e_half: Sparse,
-    p_half: Sparse,
-    w_u: Sparse,
-    w_ab: Sparse,
-    w_c: Sparse,
+    row_start: Vec<usize>,
+    col: Vec<usize>,
+    val: Vec<[f64; N_OPS]>,
+}
+
+impl Operators {
+    /// `Σ_k op_k x_k` for the `K` (operator, vector) pairs, in one pass.
+    fn apply<const N: usize, const K: usize>(
+        &self,
+        terms: [(usize, &SVector<f64, N>); K],
+    ) -> SVector<f64, N> {
+        let mut out = SVector::<f64, N>::zeros();
+        for (i, o) in out.iter_mut().enumerate() {
+            let mut acc = 0.0;
+            for k in self.row_start[i]..self.row_start[i + 1] {
+                let (j, v) = (self.col[k], &self.val[k]);
+                for (op, x) in &terms {
+                    acc += v[*op] * x[j];
+                }
+            }
+            *o = acc;
+        }
+        out
+    }
 }
 
 /// Connected components of the sparsity graph of `L` (union–find), each sorted.
@@ -148,7 +135,7 @@ impl Operators {
     /// The operators for step `h` from `L` given as sparse rows.
     fn new(l_rows: &[Vec<(usize, f64)>], h: f64) -> Result<Self, IntegrateError> {
         let n = l_rows.len();
-        let mut rows: [Vec<Vec<(usize, f64)>>; 6] = std::array::from_fn(|_| vec![Vec::new(); n]);
+        let mut rows: Vec<Vec<(usize, [f64; N_OPS])>> = vec![Vec::new(); n];
         for idx in blocks(l_rows) {
             let m = idx.len();
             let pos = |j: usize| {
@@ -164,6 +151,7 @@ impl Operators {
             let full = phi_functions(&(&lb * h), 3);
             let half = phi_functions(&(&lb * (0.5 * h)), 1);
             let ops = [
+                lb.clone(),
                 full[0].clone(),
                 half[0].clone(),
                 &half[1] * (0.5 * h),
@@ -171,35 +159,38 @@ impl Operators {
                 (&full[2] - &full[3] * 2.0) * (2.0 * h),
                 (&full[3] * 4.0 - &full[2]) * h,
             ];
-            for (op, out) in ops.iter().zip(rows.iter_mut()) {
-                if op.iter().any(|v| !v.is_finite()) {
-                    return Err(IntegrateError::InvalidSetting {
-                        reason: format!(
-                            "exponential of h·L is not finite at h = {h} (L has an unstable \
-                             eigenvalue of size ≳ 700/h)"
-                        ),
-                    });
-                }
-                for (r, &i) in idx.iter().enumerate() {
-                    out[i] = idx
-                        .iter()
-                        .enumerate()
-                        .map(|(c, &j)| (j, op[(r, c)]))
-                        .collect();
-                }
+            if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
+                return Err(IntegrateError::InvalidSetting {
+                    reason: format!(
+                        "exponential of h·L is not finite at h = {h} (L has an unstable \
+                         eigenvalue of size ≳ 700/h)"
+                    ),
+                });
+            }
+            for (r, &i) in idx.iter().enumerate() {
+                rows[i] = idx
+                    .iter()
+                    .enumerate()
+                    .map(|(c, &j)| (j, std::array::from_fn(|k| ops[k][(r, c)])))
+                    .filter(|(_, v)| v.iter().any(|x| *x != 0.0))
+                    .collect();
             }
         }
-        let [e, e_half, p_half, w_u, w_ab, w_c] = rows.map(|r| Sparse::from_rows(&r));
-        Ok(Self {
+        let mut out = Self {
             h,
-            l: Sparse::from_rows(l_rows),
-            e,
-            e_half,
-            p_half,
-            w_u,
-            w_ab,
-            w_c,
-        })
+            row_start: Vec::with_capacity(n + 1),
+            col: Vec::new(),
+            val: Vec::new(),
+        };
+        for row in rows {
+            out.row_start.push(out.col.len());
+            for (j, v) in row {
+                out.col.push(j);
+                out.val.push(v);
+            }
+        }
+        out.row_start.push(out.col.len());
+        Ok(out)
     }
 }
 
@@ -258,24 +249,16 @@ impl ExpRk4 {
             sys.rhs(t, z, &mut f)
                 .map_err(|e| IntegrateError::from_rhs(e, t))?;
             *evals += 1;
-            ops.l.mul_add(z, -1.0, &mut f);
-            Ok(f)
+            Ok(f - ops.apply([(L, z)]))
         };
         let nu = nonlinear(t, u)?;
-        let eu_half = ops.e_half.mul(u);
-        let mut a = eu_half;
-        ops.p_half.mul_add(&nu, 1.0, &mut a);
+        let a = ops.apply([(E_HALF, u), (P_HALF, &nu)]);
         let na = nonlinear(t + 0.5 * h, &a)?;
-        let mut b = eu_half;
-        ops.p_half.mul_add(&na, 1.0, &mut b);
+        let b = ops.apply([(E_HALF, u), (P_HALF, &na)]);
         let nb = nonlinear(t + 0.5 * h, &b)?;
-        let mut c = ops.e_half.mul(&a);
-        ops.p_half.mul_add(&(nb * 2.0 - nu), 1.0, &mut c);
+        let c = ops.apply([(E_HALF, &a), (P_HALF, &(nb * 2.0 - nu))]);
         let nc = nonlinear(t + h, &c)?;
-        let mut next = ops.e.mul(u);
-        ops.w_u.mul_add(&nu, 1.0, &mut next);
-        ops.w_ab.mul_add(&(na + nb), 1.0, &mut next);
-        ops.w_c.mul_add(&nc, 1.0, &mut next);
+        let next = ops.apply([(E, u), (W_U, &nu), (W_AB, &(na + nb)), (W_C, &nc)]);
         Ok(next)
     }
 }
