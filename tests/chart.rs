@@ -66,7 +66,10 @@ fn chart_writes_csv_and_charts() {
     // The winners and the perturbation-against-full comparison, as printed.
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(stdout.contains(&summary), "summary.md is what was printed");
-    assert!(summary.contains("| 1e-3 | ") && summary.contains("| θ (rad) | "), "{summary}");
+    assert!(
+        summary.contains("| 1e-3 | ") && summary.contains("| θ (rad) | "),
+        "{summary}"
+    );
 
     let mut rdr = csv::Reader::from_path(out.join("work_precision.csv")).unwrap();
     let h = rdr.headers().unwrap().clone();

@@ -2,8 +2,10 @@
 //! `nNN/full_rhs/{generated, hand, assembled, assembled_alloc}` is `ẋ = M(y)⁻¹ f(y, x, u)`
 //! (mass matrix, factorisation, solve): `generated` and `hand` through the runtime's
 //! `Factorization` (checks, Cholesky), `*_chol` and `assembled*` through plain Cholesky; `nNN/parts/*` splits it into mass matrix, forcing and
-//! factorisation + solve. Inputs are one fixed random state, behind `black_box` so nothing is
-//! folded at compile time. Run: `cargo bench -p quasiflex-bench`.
+//! factorisation + solve; `nNN/zero_order/*` is the zero-order `ẋ0 = M0⁻¹ f0` and
+//! `nNN/first_order/*` the first-order matrices `D`, `K̂`, `d` at one zero-order point. Inputs
+//! are one fixed random state, behind `black_box` so nothing is folded at compile time. Run:
+//! `cargo bench -p quasiflex-bench --bench percall`.
 
 use divan::{Bencher, black_box};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
@@ -226,6 +228,132 @@ macro_rules! per_n {
                             c.solve_mut(&mut z);
                             z
                         })
+                    });
+                }
+            }
+
+            /// Zero-order terms: `ẋ0 = M0⁻¹ f0(x0, u)`, the constant `M0` factored once outside
+            /// the loop (as the perturbation driver does).
+            mod zero_order {
+                use super::*;
+
+                fn point() -> (SVector<f64, 3>, SVector<f64, 3>, [f64; 1]) {
+                    let (y, x, u) = state::<$nq>();
+                    (y.fixed_rows::<3>(0).into(), x.fixed_rows::<3>(0).into(), u)
+                }
+
+                #[divan::bench]
+                fn generated(b: Bencher) {
+                    let (y0, x0, u) = point();
+                    let mut m0 = SMatrix::<f64, 3, 3>::zeros();
+                    g::zero_mass(&y0, &mut m0);
+                    let fac = Factorization::new(m0).unwrap();
+                    let mut f = SVector::<f64, 3>::zeros();
+                    b.bench_local(|| {
+                        g::zero_forcing(black_box(&y0), black_box(&x0), black_box(&u[..]), &mut f);
+                        fac.solve_mut(&mut f);
+                        f
+                    });
+                }
+
+                #[divan::bench]
+                fn hand(b: Bencher) {
+                    let model = Hand::<$n, $nq>::new(&g::integrals());
+                    let (_, x0, u) = point();
+                    let fac = Factorization::new(model.zero_mass()).unwrap();
+                    b.bench_local(|| {
+                        let mut f = model.zero_forcing(black_box(&x0), black_box(&u[..]));
+                        fac.solve_mut(&mut f);
+                        f
+                    });
+                }
+
+                #[divan::bench]
+                fn assembled(b: Bencher) {
+                    let model = Assembled::new(&g::integrals());
+                    let (_, x0, u) = point();
+                    let a0 = [x0[0], x0[1], x0[2]];
+                    let m0 = Hand::<$n, $nq>::new(&g::integrals()).zero_mass();
+                    let chol = DMatrix::from_column_slice(3, 3, m0.as_slice())
+                        .cholesky()
+                        .unwrap();
+                    let mut f = DVector::zeros(3);
+                    b.bench_local(|| {
+                        model.zero_forcing(black_box(&a0), black_box(&u[..]), &mut f);
+                        chol.solve_mut(&mut f);
+                        black_box(&f);
+                    });
+                }
+            }
+
+            /// First-order matrices at one zero-order point: `D(x0)`, `K̂(x0, ẋ0)`, `d(x0, ẋ0)`,
+            /// the coefficients a first-order step needs.
+            mod first_order {
+                use super::*;
+
+                fn point() -> (SVector<f64, 3>, SVector<f64, 3>, SVector<f64, 3>, [f64; 1]) {
+                    let (y, x, u) = state::<$nq>();
+                    let xd = SVector::<f64, 3>::new(0.3, -0.2, 0.7);
+                    (
+                        y.fixed_rows::<3>(0).into(),
+                        x.fixed_rows::<3>(0).into(),
+                        xd,
+                        u,
+                    )
+                }
+
+                #[divan::bench]
+                fn generated(b: Bencher) {
+                    let (y0, x0, xd0, u) = point();
+                    let (mut d, mut k, mut f) = (
+                        SMatrix::<f64, $nq, $nq>::zeros(),
+                        SMatrix::<f64, $nq, $nq>::zeros(),
+                        SVector::<f64, $nq>::zeros(),
+                    );
+                    b.bench_local(|| {
+                        let (y0, x0, xd0, u) = (
+                            black_box(&y0),
+                            black_box(&x0),
+                            black_box(&xd0),
+                            black_box(&u[..]),
+                        );
+                        g::first_damping(y0, x0, xd0, u, &mut d);
+                        g::first_stiffness(y0, x0, xd0, u, &mut k);
+                        g::first_forcing(y0, x0, xd0, u, &mut f);
+                        // Every entry is an output: keep all of them observable.
+                        black_box((&d, &k, &f));
+                    });
+                }
+
+                #[divan::bench]
+                fn hand(b: Bencher) {
+                    let model = Hand::<$n, $nq>::new(&g::integrals());
+                    let (_, x0, xd0, _) = point();
+                    b.bench_local(|| {
+                        let (x0, xd0) = (black_box(&x0), black_box(&xd0));
+                        let d = model.first_damping(x0);
+                        let k = model.first_stiffness(x0, xd0);
+                        let f = model.first_forcing(x0, xd0);
+                        black_box((&d, &k, &f));
+                    });
+                }
+
+                #[divan::bench]
+                fn assembled(b: Bencher) {
+                    let model = Assembled::new(&g::integrals());
+                    let (_, x0, xd0, _) = point();
+                    let (a0, ad0) = ([x0[0], x0[1], x0[2]], [xd0[0], xd0[1], xd0[2]]);
+                    let (mut d, mut k, mut f) = (
+                        DMatrix::zeros($nq, $nq),
+                        DMatrix::zeros($nq, $nq),
+                        DVector::zeros($nq),
+                    );
+                    b.bench_local(|| {
+                        let (a0, ad0) = (black_box(&a0), black_box(&ad0));
+                        model.first_damping(a0, &mut d);
+                        model.first_stiffness(a0, ad0, &mut k);
+                        model.first_forcing(a0, ad0, &mut f);
+                        black_box((&d, &k, &f));
                     });
                 }
             }

@@ -153,3 +153,62 @@ impl Assembled {
         self.rhs_into(&mut ws, y, x, u, &mut xdot).then_some(xdot)
     }
 }
+
+/// The zero- and first-order terms assembled at run time (the same hand derivation as
+/// [`crate::hand::Hand`]'s, on dynamic storage): `M̂0 ẋ1 + D x1 + K̂ y1 = d` about the rigid
+/// motion `x0 = (Vx0, Vy0, ω0)` with rate `xd0`. Every entry of the outputs is written.
+impl Assembled {
+    /// `f0 = (ω(m Vy + S_o ω), −m ω Vx, τ − ω S_o Vx)` into `f` (length 3).
+    pub fn zero_forcing(&self, x0: &[f64; 3], u: &[f64], f: &mut DVector<f64>) {
+        let [vx, vy, w] = *x0;
+        f[0] = w * (self.m * vy + self.s_o * w);
+        f[1] = -self.m * w * vx;
+        f[2] = u[0] - w * self.s_o * vx;
+    }
+
+    /// `D = −∂f/∂x` at `q = p = 0`, `(3 + n)²`.
+    pub fn first_damping(&self, x0: &[f64; 3], d: &mut DMatrix<f64>) {
+        let [vx, vy, w] = *x0;
+        d.fill(0.0);
+        d[(0, 1)] = -self.m * w;
+        d[(0, 2)] = -(self.m * vy + 2.0 * self.s_o * w);
+        d[(1, 0)] = self.m * w;
+        d[(1, 2)] = self.m * vx;
+        d[(2, 0)] = w * self.s_o;
+        d[(2, 2)] = self.s_o * vx;
+        // Loops, not `&phi_bar * w`: no temporaries, as a careful library would write it.
+        for (i, &phi) in self.phi_bar.iter().enumerate() {
+            d[(0, 3 + i)] = -2.0 * w * phi;
+            d[(3 + i, 0)] = w * phi;
+            d[(3 + i, 2)] = vx * phi;
+        }
+    }
+
+    /// `K̂ = ∂E/∂y` at `q = p = 0`, `(3 + n)²`: `q1` columns only.
+    pub fn first_stiffness(&self, x0: &[f64; 3], xd0: &[f64; 3], k: &mut DMatrix<f64>) {
+        let [_, vy, w] = *x0;
+        let [vxd, _, wd] = *xd0;
+        let n = self.modes();
+        k.fill(0.0);
+        for (i, &phi) in self.phi_bar.iter().enumerate() {
+            k[(0, 3 + i)] = -wd * phi;
+            k[(1, 3 + i)] = -w * w * phi;
+            k[(2, 3 + i)] = (w * vy - vxd) * phi;
+        }
+        let mut kq = k.view_mut((3, 3), (n, n));
+        kq.copy_from(&self.k);
+        kq.zip_apply(&self.m_qq, |kij, mij| *kij -= w * w * mij);
+    }
+
+    /// `d = −E(z0)`, length `3 + n`.
+    pub fn first_forcing(&self, x0: &[f64; 3], xd0: &[f64; 3], d: &mut DVector<f64>) {
+        let [vx, _, w] = *x0;
+        let [_, vyd, wd] = *xd0;
+        let n = self.modes();
+        d.fill(0.0);
+        let mut dq = d.rows_mut(3, n);
+        dq.copy_from(&self.phi_bar);
+        dq *= -(vyd + w * vx);
+        dq.axpy(-wd, &self.phi_tilde, 1.0);
+    }
+}

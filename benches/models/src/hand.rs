@@ -129,3 +129,75 @@ impl<const N: usize, const NQ: usize> FullModel<NQ, NQ> for Hand<N, NQ> {
         }
     }
 }
+
+/// The zero- and first-order terms of the same body (THEORY 4.4–4.5 applied to (S2) by hand:
+/// `q = p = 0` for zero order, the derivatives of `E = M(y)ẋ − f` at that motion for first
+/// order). `x0 = (Vx0, Vy0, ω0)`, `xd0` its rate; first-order states `y1 = (Rx1, Ry1, θ1, q1)`,
+/// `x1 = (Vx1, Vy1, ω1, p1)`, with `M̂0 ẋ1 + D x1 + K̂ y1 = d`.
+impl<const N: usize, const NQ: usize> Hand<N, NQ> {
+    /// `M0 = [[m, 0, 0], [0, m, S_o], [0, S_o, I_o]]`.
+    pub fn zero_mass(&self) -> SMatrix<f64, 3, 3> {
+        SMatrix::<f64, 3, 3>::new(
+            self.m, 0.0, 0.0, 0.0, self.m, self.s_o, 0.0, self.s_o, self.i_o,
+        )
+    }
+
+    /// `f0 = (ω(m Vy + S_o ω), −m ω Vx, τ − ω S_o Vx)`.
+    pub fn zero_forcing(&self, x0: &SVector<f64, 3>, u: &[f64]) -> SVector<f64, 3> {
+        let (vx, vy, w) = (x0[0], x0[1], x0[2]);
+        SVector::<f64, 3>::new(
+            w * (self.m * vy + self.s_o * w),
+            -self.m * w * vx,
+            u[0] - w * self.s_o * vx,
+        )
+    }
+
+    /// `D = −∂f/∂x` at `q = p = 0`: rows `(0, −mω, −(mVy + 2S_oω), −2ωΦ̄)`,
+    /// `(mω, 0, mVx, 0)`, `(ωS_o, 0, S_oVx, 0)` and `(ωΦ̄ᵀ, 0, VxΦ̄ᵀ, 0)`.
+    pub fn first_damping(&self, x0: &SVector<f64, 3>) -> SMatrix<f64, NQ, NQ> {
+        let (vx, vy, w) = (x0[0], x0[1], x0[2]);
+        let mut d = SMatrix::<f64, NQ, NQ>::zeros();
+        d[(0, 1)] = -self.m * w;
+        d[(0, 2)] = -(self.m * vy + 2.0 * self.s_o * w);
+        d[(1, 0)] = self.m * w;
+        d[(1, 2)] = self.m * vx;
+        d[(2, 0)] = w * self.s_o;
+        d[(2, 2)] = self.s_o * vx;
+        for i in 0..N {
+            d[(0, 3 + i)] = -2.0 * w * self.phi_bar[i];
+            d[(3 + i, 0)] = w * self.phi_bar[i];
+            d[(3 + i, 2)] = vx * self.phi_bar[i];
+        }
+        d
+    }
+
+    /// `K̂ = ∂E/∂y` at `q = p = 0` (only the `q1` columns: nothing depends on `R`, `θ`):
+    /// rows `−ω̇Φ̄`, `−ω²Φ̄`, `(ωVy − V̇x)Φ̄` and `K − ω²M`.
+    pub fn first_stiffness(
+        &self,
+        x0: &SVector<f64, 3>,
+        xd0: &SVector<f64, 3>,
+    ) -> SMatrix<f64, NQ, NQ> {
+        let (vy, w) = (x0[1], x0[2]);
+        let (vxd, wd) = (xd0[0], xd0[2]);
+        let mut k = SMatrix::<f64, NQ, NQ>::zeros();
+        for i in 0..N {
+            k[(0, 3 + i)] = -wd * self.phi_bar[i];
+            k[(1, 3 + i)] = -w * w * self.phi_bar[i];
+            k[(2, 3 + i)] = (w * vy - vxd) * self.phi_bar[i];
+        }
+        k.fixed_view_mut::<N, N>(3, 3)
+            .copy_from(&(self.k - self.m_qq * (w * w)));
+        k
+    }
+
+    /// `d = −E(z0)`: zero in the rigid rows, `−Φ̄ᵀ(V̇y + ωVx) − Φ̃ᵀω̇` in the elastic ones.
+    pub fn first_forcing(&self, x0: &SVector<f64, 3>, xd0: &SVector<f64, 3>) -> SVector<f64, NQ> {
+        let (vx, w) = (x0[0], x0[2]);
+        let (vyd, wd) = (xd0[1], xd0[2]);
+        let mut d = SVector::<f64, NQ>::zeros();
+        d.fixed_rows_mut::<N>(3)
+            .copy_from(&(-(self.phi_bar * (vyd + w * vx) + self.phi_tilde * wd)));
+        d
+    }
+}

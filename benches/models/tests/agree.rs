@@ -117,3 +117,76 @@ fn body_has_no_mean_axes() {
     assert!(b.s_o.abs() > 1.0);
     assert!(b.phi_bar.iter().chain(&b.phi_tilde).all(|v| v.abs() > 1e-3));
 }
+
+/// The zero- and first-order terms: generated against hand-derived and run-time-assembled, at
+/// random rigid motions `(x0, ẋ0)` and torques (THEORY 4.4–4.5; the first-order mass matrix
+/// against the full mass matrix at `q = 0`).
+macro_rules! perturbation_terms_agree {
+    ($name:ident, $beam:ident, $n:literal, $nq:literal) => {
+        #[test]
+        fn $name() {
+            use quasiflex_bench::generated::$beam as g;
+            let b = g::integrals();
+            let hand = Hand::<$n, $nq>::new(&b);
+            let asm = Assembled::new(&b);
+            let mut rng = SplitMix::new(0xf1_0000 + $n);
+            let mut worst = 0.0_f64;
+            for _ in 0..STATES {
+                let y0 = SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-3.0, 3.0));
+                let x0 = SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+                let xd0 = SVector::<f64, 3>::from_fn(|_, _| rng.uniform(-2.0, 2.0));
+                let u = [rng.uniform(-10.0, 10.0)];
+                let (a0, ad0) = ([x0[0], x0[1], x0[2]], [xd0[0], xd0[1], xd0[2]]);
+
+                let mut m0 = SMatrix::<f64, 3, 3>::zeros();
+                g::zero_mass(&y0, &mut m0);
+                let mut f0 = SVector::<f64, 3>::zeros();
+                g::zero_forcing(&y0, &x0, &u, &mut f0);
+                let mut fa0 = DVector::zeros(3);
+                asm.zero_forcing(&a0, &u, &mut fa0);
+                worst = worst
+                    .max(rel(m0.as_slice(), hand.zero_mass().as_slice()))
+                    .max(rel(f0.as_slice(), hand.zero_forcing(&x0, &u).as_slice()))
+                    .max(rel(f0.as_slice(), fa0.as_slice()));
+
+                let (mut m1, mut d1, mut k1, mut e1) = (
+                    SMatrix::<f64, $nq, $nq>::zeros(),
+                    SMatrix::<f64, $nq, $nq>::zeros(),
+                    SMatrix::<f64, $nq, $nq>::zeros(),
+                    SVector::<f64, $nq>::zeros(),
+                );
+                g::first_mass(&y0, &mut m1);
+                g::first_damping(&y0, &x0, &xd0, &u, &mut d1);
+                g::first_stiffness(&y0, &x0, &xd0, &u, &mut k1);
+                g::first_forcing(&y0, &x0, &xd0, &u, &mut e1);
+                let mut m_rest = SMatrix::<f64, $nq, $nq>::zeros();
+                hand.mass_matrix(&SVector::zeros(), &mut m_rest);
+                let (mut da, mut ka, mut ea) = (
+                    DMatrix::zeros($nq, $nq),
+                    DMatrix::zeros($nq, $nq),
+                    DVector::zeros($nq),
+                );
+                asm.first_damping(&a0, &mut da);
+                asm.first_stiffness(&a0, &ad0, &mut ka);
+                asm.first_forcing(&a0, &ad0, &mut ea);
+                let hd = hand.first_damping(&x0);
+                let hk = hand.first_stiffness(&x0, &xd0);
+                let he = hand.first_forcing(&x0, &xd0);
+                for (generated, h, a) in [
+                    (d1.as_slice(), hd.as_slice(), da.as_slice()),
+                    (k1.as_slice(), hk.as_slice(), ka.as_slice()),
+                    (e1.as_slice(), he.as_slice(), ea.as_slice()),
+                ] {
+                    worst = worst.max(rel(generated, h)).max(rel(generated, a));
+                }
+                worst = worst.max(rel(m1.as_slice(), m_rest.as_slice()));
+            }
+            eprintln!("n = {}: zero/first-order terms differ by {worst:.1e}", $n);
+            assert!(worst <= TOL, "n = {}: {worst:e}", $n);
+        }
+    };
+}
+
+perturbation_terms_agree!(perturbation_terms_one_mode, beam_1, 1, 4);
+perturbation_terms_agree!(perturbation_terms_four_modes, beam_4, 4, 7);
+perturbation_terms_agree!(perturbation_terms_sixteen_modes, beam_16, 16, 19);
