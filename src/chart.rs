@@ -10,7 +10,8 @@
 //!
 //! Errors are maxima over the scene's output times: tip deflection (absolute, m, and relative
 //! to the reference's largest |tip|) and attitude θ (rad). Cost is the median wall time of
-//! `--repeats` sequential runs (nothing else runs meanwhile) and the right-hand-side count.
+//! `--repeats` runs, taken round-robin over a variant's cases so that load changes during the
+//! chart do not favour one model, and the right-hand-side count.
 //!
 //! A run whose tip error exceeds ten times the largest |tip| (or whose θ error exceeds 1 rad)
 //! is reported as failed (diverged), with its errors in the reason.
@@ -210,41 +211,27 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Runs one case `repeats` times; the first run's trace gives the errors.
-#[allow(clippy::too_many_arguments)]
+/// Runs one case once and measures its errors; [`time_case`] adds the timing repeats.
 fn measure(
     scene: &Scene,
     path: &str,
     kind: BodyKind,
     case: Case,
-    repeats: usize,
     reference: &Trace,
     same_modes: &Trace,
     tip_scale: f64,
 ) -> Result<Measured, String> {
-    let mut walls = Vec::new();
-    let mut first: Option<(Trace, quasiflex_runtime::Stats)> = None;
-    for _ in 0..repeats.max(1) {
-        let mut trace = Trace::default();
-        let start = Instant::now();
-        let sim = simulate(scene, path, kind, case.model, case.scheme, &mut trace);
-        let wall = start.elapsed().as_secs_f64();
-        let sim = sim.map_err(|e| {
-            let msg = format!("{e:#}");
-            // Drop the scene path prefix: the row already says what ran.
-            msg.split_once("integration failed: ")
-                .map_or(msg.clone(), |(_, r)| r.to_string())
-        })?;
-        walls.push(wall);
-        if first.is_none() {
-            first = Some((trace, sim.stats));
-        }
-        // Long runs are timed once: their noise is small against their length.
-        if wall > 2.0 {
-            break;
-        }
-    }
-    let (trace, stats) = first.expect("at least one run");
+    let mut trace = Trace::default();
+    let start = Instant::now();
+    let sim = simulate(scene, path, kind, case.model, case.scheme, &mut trace);
+    let wall = start.elapsed().as_secs_f64();
+    let sim = sim.map_err(|e| {
+        let msg = format!("{e:#}");
+        // Drop the scene path prefix: the row already says what ran.
+        msg.split_once("integration failed: ")
+            .map_or(msg.clone(), |(_, r)| r.to_string())
+    })?;
+    let stats = sim.stats;
     if trace.tip.len() != reference.tip.len() {
         return Err(format!(
             "stopped after {} of {} output times",
@@ -267,10 +254,18 @@ fn measure(
         tip_err_same: max_diff(&trace.tip, &same_modes.tip),
         tip_rel: tip_err / tip_scale,
         theta_err,
-        wall: median(walls),
+        wall,
         rhs: stats.rhs_evals,
         steps: stats.steps,
     })
+}
+
+/// One more timed run of a case that succeeded (its result is not needed again).
+fn time_case(scene: &Scene, path: &str, kind: BodyKind, case: Case) -> Option<f64> {
+    let mut trace = Trace::default();
+    let start = Instant::now();
+    simulate(scene, path, kind, case.model, case.scheme, &mut trace).ok()?;
+    Some(start.elapsed().as_secs_f64())
 }
 
 fn reference_trace(
@@ -361,18 +356,10 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
     let mut k = 0;
     for (&(modes, vkind), same) in vars.iter().zip(&same) {
         let same = same.as_ref().unwrap_or(&reference);
+        let first_row = rows.len();
         for &case in &all {
             k += 1;
-            let result = measure(
-                &scene,
-                &path,
-                vkind,
-                case,
-                args.repeats,
-                &reference,
-                same,
-                tip_scale,
-            );
+            let result = measure(&scene, &path, vkind, case, &reference, same, tip_scale);
             match &result {
                 Ok(m) => eprintln!(
                     "[{k:3}/{total}] {:12} {:6} {:7.0e} n={modes:2}: tip {:.2e} (rel {:.1e}), θ {:.2e}, {:.2e} s, {} rhs",
@@ -397,6 +384,27 @@ pub fn run(args: &ChartArgs) -> anyhow::Result<()> {
                 modes,
                 result,
             });
+        }
+        // Timing repeats round-robin over the variant's cases, so that a change of machine
+        // load during the chart shifts every case alike instead of biasing the later ones.
+        // Runs longer than 2 s are timed once: their noise is small against their length.
+        let mut walls: Vec<Vec<f64>> = rows[first_row..]
+            .iter()
+            .map(|r| r.result.as_ref().map_or(Vec::new(), |m| vec![m.wall]))
+            .collect();
+        for _ in 1..args.repeats.max(1) {
+            for (r, w) in rows[first_row..].iter().zip(&mut walls) {
+                if w.first().is_some_and(|&first| first <= 2.0)
+                    && let Some(t) = time_case(&scene, &path, vkind, r.case)
+                {
+                    w.push(t);
+                }
+            }
+        }
+        for (r, w) in rows[first_row..].iter_mut().zip(walls) {
+            if let Ok(m) = &mut r.result {
+                m.wall = median(w);
+            }
         }
     }
 

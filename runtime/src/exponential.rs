@@ -1,5 +1,5 @@
-//! Exponential Runge–Kutta for stiff elastic modes: Cox & Matthews' ETDRK4 (J. Comput. Phys.
-//! 176, 2002) with a fixed step.
+//! Exponential Runge–Kutta for stiff elastic modes: the five-stage method of stiff order 4 of
+//! Hochbruck & Ostermann (SIAM J. Numer. Anal. 43, 2005, eq. 5.19), with a fixed step.
 //!
 //! The system is split as `ż = F(t, z) = L z + N(t, z)` where `L` is the Jacobian of `F` at the
 //! initial state (central differences, once per run). The stiff part of a flexible body, the
@@ -12,18 +12,35 @@
 //! That is why freezing it at `t0` is sound while the rigid rates stay small against the elastic
 //! frequencies (THEORY 6.2), the same condition under which the perturbation model holds.
 //!
+//! Why stiff order 4: Cox & Matthews' ETDRK4 (four stages) has classical order 4 but stiff order
+//! 2. On the end-origin beam, whose rigid rows couple to the stiff modes through `L`, it erred by
+//! 1.3e-3 m in R on the slew at h = 1e-2 s, converging at order 2.3; this scheme errs by 3.6e-8 m
+//! there.
+//!
+//! THEORY 4.10 suggests an implicit (trapezoidal) scheme for a stiff first-order part
+//! (`runtime::split`); this integrator is the alternative that keeps order 4 and needs no
+//! solve per step, and it applies to the full model as much as to the perturbation model.
+//!
 //! Cost: `L` is block diagonal after a permutation when modes do not couple through it (the
 //! mass-centre beam: one 2×2 block per mode), so the operators are stored on that pattern and
-//! their exponentials are taken block by block; a step costs four right-hand sides plus eight
+//! their exponentials are taken block by block; a step costs five right-hand sides plus ten
 //! passes over the pattern.
 
 use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, first_non_finite,
+    flush_subnormals,
 };
 use nalgebra::{DMatrix, SVector};
 use std::ops::ControlFlow;
 
-/// Fixed-step ETDRK4 with `L` frozen at the initial state.
+/// Fixed-step exponential Runge–Kutta of stiff order 4 with `L` frozen at the initial state.
+///
+/// With `φ_j = φ_j(hL)`, `φ_j,½ = φ_j(hL/2)`, nodes `c = (0, ½, ½, 1, ½)` and stages
+/// `U_i = e^{c_i hL} u + h Σ_j a_ij N(t + c_j h, U_j)`:
+/// `a21 = ½φ1,½`; `a31 = ½φ1,½ − φ2,½`, `a32 = φ2,½`; `a41 = φ1 − 2φ2`, `a42 = a43 = φ2`;
+/// `a52 = a53 = ½φ2,½ − φ3 + ¼φ2 − ½φ3,½`, `a54 = ¼φ2,½ − a52`, `a51 = ½φ1,½ − 2a52 − a54`;
+/// `u₊ = e^{hL} u + h (b1 N1 + b4 N4 + b5 N5)` with `b1 = φ1 − 3φ2 + 4φ3`, `b4 = 4φ3 − φ2`,
+/// `b5 = 4φ2 − 8φ3`.
 ///
 /// Each interval between output times is split into `⌈Δt/h⌉` equal steps, as in
 /// [`crate::Rk4`]. Global error `O(h⁴)` in the non-stiff part, exact on `ż = L z`.
@@ -45,16 +62,23 @@ impl ExpRk4 {
     }
 }
 
-/// Indices into [`Operators`]'s values: `L`, `e^{hL}`, `e^{hL/2}`, `(h/2) φ1(hL/2)` and the
-/// final-stage weights `h(φ1 − 3φ2 + 4φ3)`, `2h(φ2 − 2φ3)`, `h(4φ3 − φ2)` (all at `hL`).
+/// Indices into [`Operators`]'s values: `L`, `e^{hL}`, `e^{hL/2}`, then `h a_ij` and `h b_i` of
+/// the Hochbruck–Ostermann tableau (see [`ExpRk4`]).
 const L: usize = 0;
 const E: usize = 1;
 const E_HALF: usize = 2;
-const P_HALF: usize = 3;
-const W_U: usize = 4;
-const W_AB: usize = 5;
-const W_C: usize = 6;
-const N_OPS: usize = 7;
+const A21: usize = 3;
+const A31: usize = 4;
+const A32: usize = 5;
+const A41: usize = 6;
+const A42: usize = 7;
+const A51: usize = 8;
+const A52: usize = 9;
+const A54: usize = 10;
+const B1: usize = 11;
+const B4: usize = 12;
+const B5: usize = 13;
+const N_OPS: usize = 14;
 
 /// The operators of one step size, all on the block pattern of `L` (dense within a block,
 /// zero across blocks), in compressed rows with the seven values side by side, so that a
@@ -148,16 +172,29 @@ impl Operators {
                     lb[(r, pos(j))] = v;
                 }
             }
-            let full = phi_functions(&(&lb * h), 3);
-            let half = phi_functions(&(&lb * (0.5 * h)), 1);
+            let [e, p1, p2, p3]: [DMatrix<f64>; 4] = phi_functions(&(&lb * h), 3)
+                .try_into()
+                .expect("four matrices");
+            let [e_half, p1h, p2h, p3h]: [DMatrix<f64>; 4] = phi_functions(&(&lb * (0.5 * h)), 3)
+                .try_into()
+                .expect("four matrices");
+            let a52 = &p2h * 0.5 - &p3 + &p2 * 0.25 - &p3h * 0.5;
+            let a54 = &p2h * 0.25 - &a52;
             let ops = [
                 lb.clone(),
-                full[0].clone(),
-                half[0].clone(),
-                &half[1] * (0.5 * h),
-                (&full[1] - &full[2] * 3.0 + &full[3] * 4.0) * h,
-                (&full[2] - &full[3] * 2.0) * (2.0 * h),
-                (&full[3] * 4.0 - &full[2]) * h,
+                e,
+                e_half,
+                &p1h * (0.5 * h),
+                (&p1h * 0.5 - &p2h) * h,
+                &p2h * h,
+                (&p1 - &p2 * 2.0) * h,
+                &p2 * h,
+                (&p1h * 0.5 - &a52 * 2.0 - &a54) * h,
+                &a52 * h,
+                &a54 * h,
+                (&p1 - &p2 * 3.0 + &p3 * 4.0) * h,
+                (&p3 * 4.0 - &p2) * h,
+                (&p2 * 4.0 - &p3 * 8.0) * h,
             ];
             if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
                 return Err(IntegrateError::InvalidSetting {
@@ -251,14 +288,17 @@ impl ExpRk4 {
             *evals += 1;
             Ok(f - ops.apply([(L, z)]))
         };
-        let nu = nonlinear(t, u)?;
-        let a = ops.apply([(E_HALF, u), (P_HALF, &nu)]);
-        let na = nonlinear(t + 0.5 * h, &a)?;
-        let b = ops.apply([(E_HALF, u), (P_HALF, &na)]);
-        let nb = nonlinear(t + 0.5 * h, &b)?;
-        let c = ops.apply([(E_HALF, &a), (P_HALF, &(nb * 2.0 - nu))]);
-        let nc = nonlinear(t + h, &c)?;
-        let next = ops.apply([(E, u), (W_U, &nu), (W_AB, &(na + nb)), (W_C, &nc)]);
+        let n1 = nonlinear(t, u)?;
+        let u2 = ops.apply([(E_HALF, u), (A21, &n1)]);
+        let n2 = nonlinear(t + 0.5 * h, &u2)?;
+        let u3 = ops.apply([(E_HALF, u), (A31, &n1), (A32, &n2)]);
+        let n3 = nonlinear(t + 0.5 * h, &u3)?;
+        let n23 = n2 + n3;
+        let u4 = ops.apply([(E, u), (A41, &n1), (A42, &n23)]);
+        let n4 = nonlinear(t + h, &u4)?;
+        let u5 = ops.apply([(E_HALF, u), (A51, &n1), (A52, &n23), (A54, &n4)]);
+        let n5 = nonlinear(t + 0.5 * h, &u5)?;
+        let next = ops.apply([(E, u), (B1, &n1), (B4, &n4), (B5, &n5)]);
         Ok(next)
     }
 }
@@ -318,6 +358,7 @@ impl Integrator for ExpRk4 {
                     }
                     t = t1;
                     y = y1;
+                    flush_subnormals(&mut y);
                     stats.steps += 1;
                 }
             }
@@ -390,7 +431,7 @@ mod tests {
             exact[1]
         );
         assert_eq!(out.stats.steps, 10);
-        assert_eq!(out.stats.rhs_evals, 4 + 4 * 10);
+        assert_eq!(out.stats.rhs_evals, 4 + 5 * 10);
     }
 
     #[test]
@@ -449,13 +490,13 @@ mod tests {
         let plain = errors(Riccati, 0.0);
         let s = slope(plain[0], plain[4], 4);
         assert!((s - 4.0).abs() < 0.15, "non-stiff order {s}: {plain:?}");
-        // Measured 4.3e-8 … 7.1e-12: while hλ ≥ 1 the error falls more slowly (the stiff order
-        // reduction of Cox–Matthews, Hochbruck & Ostermann 2005) but is already 50× below the
-        // non-stiff one at h = 0.1; order 4 returns as hλ → 0.
+        // hλ = 5 … 1.25, the stiff regime. Measured 3.9e-9, 1.4e-10, 1.3e-12 (slope 5.8; finer
+        // steps reach the reference's round-off). Cox–Matthews' ETDRK4, stiff order 2, gave
+        // 4.3e-8, 1.0e-8, 1.2e-9 here (slope 2.6): the reason this scheme is used.
         let stiff = errors(StiffRiccati, 0.1);
-        let s = slope(stiff[2], stiff[4], 2);
-        assert!((s - 4.0).abs() < 0.4, "stiff-linear order {s}: {stiff:?}");
-        assert!(stiff[0] < 1e-7, "{stiff:?}");
+        let s = slope(stiff[0], stiff[2], 2);
+        assert!(s > 3.8, "stiff-linear order {s}: {stiff:?}");
+        assert!(stiff[0] < 1e-8, "{stiff:?}");
     }
 
     #[test]

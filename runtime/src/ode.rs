@@ -178,6 +178,19 @@ pub(crate) fn check_outputs(t0: f64, t_out: &[f64]) -> Result<(), IntegrateError
     Ok(())
 }
 
+/// Sets subnormal components (|v| < 2.2e-308) to zero. A mode that is never excited decays
+/// through the subnormal range under a damping step (RK4 near its stability limit), and
+/// subnormal arithmetic is about a hundred times slower on x86: on a 60 s run of the 16-mode
+/// slew it made the last 55 s cost four times the first 5. Such values carry no physics.
+#[inline]
+pub(crate) fn flush_subnormals<const N: usize>(y: &mut SVector<f64, N>) {
+    for v in y.iter_mut() {
+        if v.is_subnormal() {
+            *v = 0.0;
+        }
+    }
+}
+
 pub(crate) fn first_non_finite<const N: usize>(y: &SVector<f64, N>) -> Option<usize> {
     y.iter().position(|v| !v.is_finite())
 }
@@ -279,6 +292,7 @@ impl Integrator for Rk4 {
                     }
                     t = t1;
                     y = y1;
+                    flush_subnormals(&mut y);
                     stats.steps += 1;
                 }
             }
@@ -675,6 +689,7 @@ impl Integrator for Dopri5 {
                 }
                 t = t_new;
                 y = step.y1;
+                flush_subnormals(&mut y);
                 k1 = step.k[6];
                 stats.steps += 1;
                 let fac_max = if just_rejected { 1.0 } else { self.fac_max };

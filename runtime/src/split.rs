@@ -198,6 +198,7 @@ where
                 let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
                 let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
                 z = Self::state(&y0n, &x0n, &y1n, &x1n);
+                crate::ode::flush_subnormals(&mut z);
                 t += h;
                 stats.steps += 1;
                 if let Some(bad) = z.iter().position(|v| !v.is_finite()) {

@@ -398,3 +398,47 @@ fn bad_settings_are_rejected() {
         .unwrap_err();
     assert!(matches!(e, IntegrateError::InvalidSetting { .. }));
 }
+
+/// `y' = −y` from 1: `e^{−t}` reaches the subnormal range (< 2.2e-308) after t ≈ 708. The
+/// integrators flush it to zero rather than carry subnormals (a hundredfold slower on x86).
+struct Decay;
+impl OdeSystem<1> for Decay {
+    fn rhs(&mut self, _t: f64, y: &Vector1<f64>, dy: &mut Vector1<f64>) -> Result<(), RhsError> {
+        dy[0] = -y[0];
+        Ok(())
+    }
+}
+
+fn decay_outputs(integ: &impl Integrator, t_out: &[f64]) -> Vec<f64> {
+    let mut seen = Vec::new();
+    integ
+        .integrate(&mut Decay, 0.0, Vector1::new(1.0), t_out, |_, y| {
+            seen.push(y[0]);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    seen
+}
+
+#[test]
+fn states_never_become_subnormal() {
+    let t_out: Vec<f64> = (1..=800).map(f64::from).collect();
+    for (name, seen) in [
+        ("rk4", decay_outputs(&Rk4::new(0.05), &t_out)),
+        ("dopri5", decay_outputs(&Dopri5::new(1e-8, 1e-320), &t_out)),
+        ("exp_rk4", decay_outputs(&crate::ExpRk4::new(0.05), &t_out)),
+    ] {
+        assert_eq!(seen.len(), t_out.len(), "{name}");
+        assert!(
+            seen.iter().all(|v| !v.is_subnormal()),
+            "{name}: subnormal state"
+        );
+        // Normal down to the flush, then exactly zero (e^{−700} ≈ 1e-304 is still normal).
+        assert!(
+            seen[699] > 0.0 && seen[799] == 0.0,
+            "{name}: {:e}, {:e}",
+            seen[699],
+            seen[799]
+        );
+    }
+}
