@@ -86,3 +86,38 @@ fn exp_rk4_is_fourth_order() {
     });
     assert!((s - 4.0).abs() < 0.3, "slope {s}");
 }
+
+/// The end-origin beam couples its rigid rows to the stiff polynomial modes through `L`, where
+/// an exponential scheme of stiff order 2 (Cox–Matthews' ETDRK4) erred by 1.3e-3 m in R on this
+/// slew at h = 1e-2 s. Hochbruck–Ostermann's scheme, measured against Dormand–Prince at
+/// rtol 1e-13: 9.5e-8, 3.8e-8, 1.0e-8 m at h = 1e-2, 5e-3, 2.5e-3 s. The rate there is below 4
+/// (the excited stiff modes make the remainder oscillate fast: the regime where exponential
+/// schemes lose order); the errors are 2e-7 of the 0.5 m the body travels.
+#[test]
+fn exp_rk4_is_accurate_on_the_coupled_end_beam() {
+    use quasiflex_bodies::models::PlanarBeamEnd;
+    let slew = || {
+        one_load::<PlanarBeamEnd>(
+            "torque",
+            LoadProfile::BangBang {
+                amplitude: 0.9,
+                start: 0.0,
+                duration: 4.0,
+                ramp: None,
+            },
+        )
+    };
+    let (y, x) = state([0.0, 0.0], 0.0, [0.0; 4]);
+    let t_out = times(6.0, 0.01);
+    let (reference, _) = run_full(PlanarBeamEnd, slew(), y, x, &t_out, &tight(1e-13));
+    let err = |h: f64| {
+        let (traj, _) = run_full(PlanarBeamEnd, slew(), y, x, &t_out, &ExpRk4::new(h));
+        max_diff(&traj, &reference, |ya, yb| {
+            (ya[0] - yb[0]).hypot(ya[1] - yb[1])
+        })
+    };
+    let (coarse, fine) = (err(1e-2), err(2.5e-3));
+    eprintln!("end beam, R error: h = 1e-2 s {coarse:.2e} m, 2.5e-3 s {fine:.2e} m");
+    assert!(coarse < 1e-6, "{coarse:e}");
+    assert!(fine < coarse / 4.0, "{fine:e} vs {coarse:e}");
+}

@@ -14,8 +14,8 @@
 //!
 //! Why stiff order 4: Cox & Matthews' ETDRK4 (four stages) has classical order 4 but stiff order
 //! 2. On the end-origin beam, whose rigid rows couple to the stiff modes through `L`, it erred by
-//! 1.3e-3 m in R on the slew at h = 1e-2 s, converging at order 2.3; this scheme errs by 3.6e-8 m
-//! there.
+//! 1.3e-3 m in R on the slew at h = 1e-2 s, converging at order 2.3; this scheme errs by 1e-7 m
+//! there (`tests/integrator_order.rs`).
 //!
 //! THEORY 4.10 suggests an implicit (trapezoidal) scheme for a stiff first-order part
 //! (`runtime::split`); this integrator is the alternative that keeps order 4 and needs no
