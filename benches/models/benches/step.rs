@@ -1,13 +1,45 @@
 //! One right-hand side of the perturbation model (zero order + first order, THEORY 4.10)
 //! against one of the full model, for the shipped free-free beam at 4 and 16 modes, through
 //! the runtime's drivers (what one integrator stage costs). A loaded, spinning, deflected
-//! state so that no term is trivially zero.
+//! state so that no term is trivially zero. `full_dense` is the same full model through the
+//! driver's generic path, `M(y)` assembled and factorised every call: what the full model costs
+//! where its mass matrix cannot be eliminated at build time.
 
 use divan::{Bencher, black_box};
+use nalgebra::SMatrix;
 use nalgebra::SVector;
 use quasiflex_bodies::models::{PlanarBeam, PlanarBeamN16};
 use quasiflex_runtime::loads::{LoadProfile, LoadSet};
-use quasiflex_runtime::{FullOde, OdeSystem, PerturbationOde};
+use quasiflex_runtime::{FullModel, FullOde, Momentum, OdeSystem, PerturbationOde};
+
+/// A full model without its build-time block elimination: every `FullModel` method but
+/// `accelerations` forwards, so the driver assembles and factorises `M(y)` itself.
+#[derive(Clone, Copy, Default)]
+struct Dense<M>(M);
+
+impl<M: FullModel<NQ, NQ>, const NQ: usize> FullModel<NQ, NQ> for Dense<M> {
+    fn kinematics(&self, y: &SVector<f64, NQ>, x: &SVector<f64, NQ>, yd: &mut SVector<f64, NQ>) {
+        self.0.kinematics(y, x, yd);
+    }
+    fn mass_matrix(&self, y: &SVector<f64, NQ>, m: &mut SMatrix<f64, NQ, NQ>) {
+        self.0.mass_matrix(y, m);
+    }
+    fn forcing(
+        &self,
+        y: &SVector<f64, NQ>,
+        x: &SVector<f64, NQ>,
+        u: &[f64],
+        f: &mut SVector<f64, NQ>,
+    ) {
+        self.0.forcing(y, x, u, f);
+    }
+    fn energy(&self, y: &SVector<f64, NQ>, x: &SVector<f64, NQ>) -> f64 {
+        self.0.energy(y, x)
+    }
+    fn momentum(&self, y: &SVector<f64, NQ>, x: &SVector<f64, NQ>) -> Momentum {
+        self.0.momentum(y, x)
+    }
+}
 
 fn main() {
     divan::main();
@@ -35,6 +67,22 @@ macro_rules! pair {
             fn full(b: Bencher) {
                 let mut ode = FullOde::<$model, LoadSet, $nq, $nq, { 2 * $nq }>::new(
                     <$model>::default(),
+                    loads(),
+                    Some(2),
+                )
+                .unwrap();
+                let z = state::<{ 2 * $nq }>();
+                let mut dz = SVector::<f64, { 2 * $nq }>::zeros();
+                b.bench_local(|| {
+                    ode.rhs(0.5, black_box(&z), &mut dz).unwrap();
+                    dz
+                });
+            }
+
+            #[divan::bench]
+            fn full_dense(b: Bencher) {
+                let mut ode = FullOde::<Dense<$model>, LoadSet, $nq, $nq, { 2 * $nq }>::new(
+                    Dense(<$model>::default()),
                     loads(),
                     Some(2),
                 )
