@@ -81,13 +81,13 @@ const B5: usize = 13;
 const N_OPS: usize = 14;
 
 /// The operators of one step size, all on the block pattern of `L` (dense within a block,
-/// zero across blocks), in compressed rows with the seven values side by side, so that a
-/// stage's sum of products is one pass over the pattern.
+/// zero across blocks), in compressed rows sharing one pattern, each operator's values in its
+/// own array so that a pass reads only the operators it uses.
 struct Operators {
     h: f64,
     row_start: Vec<usize>,
     col: Vec<usize>,
-    val: Vec<[f64; N_OPS]>,
+    val: [Vec<f64>; N_OPS],
 }
 
 impl Operators {
@@ -96,13 +96,15 @@ impl Operators {
         &self,
         terms: [(usize, &SVector<f64, N>); K],
     ) -> SVector<f64, N> {
+        let vals: [&[f64]; K] = terms.map(|(op, _)| self.val[op].as_slice());
+        let xs: [&[f64]; K] = terms.map(|(_, x)| x.as_slice());
         let mut out = SVector::<f64, N>::zeros();
         for (i, o) in out.iter_mut().enumerate() {
+            let (start, end) = (self.row_start[i], self.row_start[i + 1]);
             let mut acc = 0.0;
-            for k in self.row_start[i]..self.row_start[i + 1] {
-                let (j, v) = (self.col[k], &self.val[k]);
-                for (op, x) in &terms {
-                    acc += v[*op] * x[j];
+            for (k, &j) in (start..end).zip(&self.col[start..end]) {
+                for t in 0..K {
+                    acc += vals[t][k] * xs[t][j];
                 }
             }
             *o = acc;
@@ -217,13 +219,15 @@ impl Operators {
             h,
             row_start: Vec::with_capacity(n + 1),
             col: Vec::new(),
-            val: Vec::new(),
+            val: std::array::from_fn(|_| Vec::new()),
         };
         for row in rows {
             out.row_start.push(out.col.len());
             for (j, v) in row {
                 out.col.push(j);
-                out.val.push(v);
+                for (dst, x) in out.val.iter_mut().zip(v) {
+                    dst.push(x);
+                }
             }
         }
         out.row_start.push(out.col.len());
