@@ -172,6 +172,10 @@ where
         Ok(())
     }
 
+    fn breakpoints(&self) -> Vec<f64> {
+        self.loads.breakpoints()
+    }
+
     fn factorizations(&self) -> usize {
         self.factorizations
     }
@@ -248,6 +252,10 @@ where
         dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot);
         dz.fixed_rows_mut::<NX0>(NY0).copy_from(&f);
         Ok(())
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        self.loads.breakpoints()
     }
 
     fn factorizations(&self) -> usize {
@@ -414,6 +422,10 @@ where
         dz.fixed_rows_mut::<NY1>(NY0 + NX0).copy_from(&ydot1);
         dz.fixed_rows_mut::<NX1>(NY0 + NX0 + NY1).copy_from(&xdot1);
         Ok(())
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        self.loads.breakpoints()
     }
 
     fn factorizations(&self) -> usize {

@@ -230,6 +230,10 @@ pub trait Loads {
     }
     /// Write `u(t)` into `u` (`u.len() == self.len()`). Must not allocate.
     fn eval_into(&self, t: f64, u: &mut [f64]);
+    /// Times at which a load or its derivative jumps, sorted (none by default).
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
 }
 
 /// No loads at all.
@@ -268,6 +272,9 @@ impl LoadSet {
 impl Loads for LoadSet {
     fn len(&self) -> usize {
         self.profiles.len()
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        LoadSet::breakpoints(self)
     }
     fn eval_into(&self, t: f64, u: &mut [f64]) {
         for (ui, p) in u.iter_mut().zip(&self.profiles) {

@@ -43,6 +43,12 @@ pub trait OdeSystem<const N: usize> {
     fn factorizations(&self) -> usize {
         0
     }
+
+    /// Times at which `F` or its time derivative jumps (load breakpoints), sorted. An adaptive
+    /// integrator ends a step at each instead of stepping across the kink.
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
 }
 
 /// Solver statistics of one run. Worth snapshotting in tests: a change in step control shows.
@@ -600,6 +606,14 @@ impl Integrator for Dopri5 {
             Some(h) => h.min(self.h_max).min(t_end - t0),
             None => self.initial_step(sys, t0, &y, &k1, t_end - t0, &mut stats.rhs_evals)?,
         };
+        // Load breakpoints inside the run: steps end there rather than straddle a kink, which
+        // the error control would otherwise find by rejecting steps around it.
+        let stops: Vec<f64> = sys
+            .breakpoints()
+            .into_iter()
+            .filter(|&b| b > t0 && b < t_end)
+            .collect();
+        let mut next_stop = 0;
         let mut just_rejected = false;
         // Error of the last accepted step, for the PI controller (Hairer's `facold`).
         let mut err_prev: f64 = 1e-4;
@@ -616,10 +630,18 @@ impl Integrator for Dopri5 {
                 });
             }
             h = h.min(self.h_max);
-            // Avoid a sliver of a last step: stretch to the end when within 1 % of it.
-            let last = t + 1.01 * h >= t_end;
-            if last {
-                h = t_end - t;
+            // The step ends at the next load breakpoint or at the end, and is stretched to
+            // it when within 1 % (no sliver of a step after it).
+            while next_stop < stops.len() && stops[next_stop] <= t {
+                next_stop += 1;
+            }
+            let target = stops.get(next_stop).copied().unwrap_or(t_end);
+            let at_target = t + 1.01 * h >= target;
+            let at_stop = at_target && next_stop < stops.len();
+            if at_target {
+                // A step into a breakpoint samples the loads just before it: their value at
+                // the breakpoint is already the one after the jump.
+                h = if at_stop { target.next_down() } else { target } - t;
             }
             if h <= 16.0 * f64::EPSILON * t.abs() || h < 1e-300 {
                 return Err(failure.unwrap_or(IntegrateError::StepSizeTooSmall { t, h }));
@@ -673,7 +695,7 @@ impl Integrator for Dopri5 {
             stage_failures = 0;
             failure = None;
             if err <= 1.0 {
-                let t_new = if last { t_end } else { t + h };
+                let t_new = if at_target { target } else { t + h };
                 while next_out < t_out.len() && t_out[next_out] <= t_new {
                     let to = t_out[next_out];
                     let yo = if to == t_new {
@@ -691,6 +713,12 @@ impl Integrator for Dopri5 {
                 y = step.y1;
                 flush_subnormals(&mut y);
                 k1 = step.k[6];
+                if at_stop {
+                    // The first stage of the next step sees the loads after the jump.
+                    sys.rhs(t, &y, &mut k1)
+                        .map_err(|e| IntegrateError::from_rhs(e, t))?;
+                    stats.rhs_evals += 1;
+                }
                 stats.steps += 1;
                 let fac_max = if just_rejected { 1.0 } else { self.fac_max };
                 let fac = if err == 0.0 {

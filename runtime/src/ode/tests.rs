@@ -442,3 +442,48 @@ fn states_never_become_subnormal() {
         );
     }
 }
+
+/// `ẏ = u(t)` with a unit step of `u` at `t = 0.3`: `y = max(0, t − 0.3)`. The system declares
+/// the breakpoint, so Dormand–Prince ends a step there and is exact (the solution is piecewise
+/// linear) without rejecting a step; the same problem without the declaration needs rejections
+/// around the kink and is not exact.
+struct StepInput {
+    declare: bool,
+}
+impl OdeSystem<1> for StepInput {
+    fn rhs(&mut self, t: f64, _y: &Vector1<f64>, dy: &mut Vector1<f64>) -> Result<(), RhsError> {
+        dy[0] = if t >= 0.3 { 1.0 } else { 0.0 };
+        Ok(())
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        if self.declare { vec![0.3] } else { Vec::new() }
+    }
+}
+
+#[test]
+fn dopri5_ends_steps_at_declared_breakpoints() {
+    let run = |declare: bool| {
+        let mut last = 0.0;
+        let out = Dopri5::new(1e-10, 1e-12)
+            .integrate(
+                &mut StepInput { declare },
+                0.0,
+                Vector1::new(0.0),
+                &[1.0],
+                |_, y| {
+                    last = y[0];
+                    ControlFlow::Continue(())
+                },
+            )
+            .unwrap();
+        ((last - 0.7_f64).abs(), out.stats.rejected)
+    };
+    let (err_declared, rejected_declared) = run(true);
+    let (err_plain, rejected_plain) = run(false);
+    assert!(err_declared < 1e-14, "{err_declared:e}");
+    assert_eq!(rejected_declared, 0);
+    assert!(
+        rejected_plain > 0 && err_plain > 1e3 * err_declared.max(1e-16),
+        "without the breakpoint: error {err_plain:e}, {rejected_plain} rejections"
+    );
+}
