@@ -53,7 +53,7 @@ pub struct ExpRk4 {
 }
 
 impl ExpRk4 {
-    /// ETDRK4 with step `h` (s) and the default step budget of [`crate::Rk4`].
+    /// The scheme with step `h` (s) and the default step budget of [`crate::Rk4`].
     pub fn new(h: f64) -> Self {
         Self {
             h,
@@ -276,7 +276,7 @@ fn linear_part<const N: usize, S: OdeSystem<N>>(
 }
 
 impl ExpRk4 {
-    /// One ETDRK4 step from `(t, u)`.
+    /// One step from `(t, u)`.
     fn step<const N: usize, S: OdeSystem<N>>(
         ops: &Operators,
         sys: &mut S,
@@ -449,7 +449,7 @@ mod tests {
         assert!(out.y[0].abs() > 1e50, "{}", out.y[0]);
     }
 
-    /// `ẏ = −y² + sin t`: no linear part at `y = 0`, so ETDRK4 is a plain fourth-order RK.
+    /// `ẏ = −y² + sin t`: no linear part at `y = 0`, so the scheme is a plain fourth-order RK.
     struct Riccati;
     impl OdeSystem<1> for Riccati {
         fn rhs(&mut self, t: f64, y: &Vector1<f64>, dy: &mut Vector1<f64>) -> Result<(), RhsError> {

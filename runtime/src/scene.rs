@@ -69,7 +69,8 @@ pub enum IntegratorSpec {
         /// Step, s.
         step: f64,
     },
-    /// Fixed-step exponential RK4 (ETDRK4) with the stiff linear part frozen at the start.
+    /// Fixed-step exponential Runge–Kutta of stiff order 4 (Hochbruck–Ostermann) with the stiff
+    /// linear part frozen at the start.
     ExpRk4 {
         /// Step, s.
         step: f64,
