@@ -548,6 +548,14 @@ fn cheapest(rows: &[Row], keep: impl Fn(&Row, &Measured) -> bool) -> Option<(&Ro
         .min_by(|a, b| a.1.wall.total_cmp(&b.1.wall))
 }
 
+/// `a`'s wall time over `b`'s, to two decimals, or a dash if either run is missing.
+fn wall_ratio(a: Option<(&Row, &Measured)>, b: Option<(&Row, &Measured)>) -> String {
+    match (a, b) {
+        (Some((_, a)), Some((_, b))) => format!("{:.2}", a.wall / b.wall),
+        _ => "—".into(),
+    }
+}
+
 /// Markdown: which run is cheapest at each tip-error band, and the perturbation model against
 /// the full one at ten times the perturbation model's own error (issue 5's comparison).
 fn summary(rows: &[Row], ref_modes: usize) -> String {
@@ -555,14 +563,23 @@ fn summary(rows: &[Row], ref_modes: usize) -> String {
     let name = |x: Option<(&Row, &Measured)>| x.map_or("none".to_string(), |(r, m)| describe(r, m));
     let _ = writeln!(
         out,
-        "\n| tip error ≤ (relative) | cheapest run | cheapest full-model run |\n|---|---|---|"
+        "\n| tip error ≤ (relative) | cheapest run | cheapest perturbation-model run | \
+         cheapest full-model run | full / perturbation |\n|---|---|---|---|---|"
     );
     for band in [1e-1, 1e-2, 1e-3, 1e-5, 1e-7, 1e-9, 1e-11] {
         let all = cheapest(rows, |_, m| m.tip_rel <= band);
-        let full = cheapest(rows, |r, m| {
-            r.case.model == ModelKind::Full && m.tip_rel <= band
-        });
-        let _ = writeln!(out, "| {band:.0e} | {} | {} |", name(all), name(full));
+        let of = |model: ModelKind| {
+            cheapest(rows, move |r, m| r.case.model == model && m.tip_rel <= band)
+        };
+        let (pert, full) = (of(ModelKind::Perturbation), of(ModelKind::Full));
+        let ratio = wall_ratio(full, pert);
+        let _ = writeln!(
+            out,
+            "| {band:.0e} | {} | {} | {} | {ratio} |",
+            name(all),
+            name(pert),
+            name(full)
+        );
     }
     // The perturbation model's own error: its smallest difference from the full model at the
     // reference's mode count (a bound: integrator error is in it too).
@@ -590,10 +607,7 @@ fn summary(rows: &[Row], ref_modes: usize) -> String {
             at_ref(r, ModelKind::Perturbation) && err(m) <= level
         });
         let full = cheapest(rows, |r, m| at_ref(r, ModelKind::Full) && err(m) <= level);
-        let ratio = match (pert, full) {
-            (Some((_, p)), Some((_, f))) => format!("{:.2}", f.wall / p.wall),
-            _ => "—".into(),
-        };
+        let ratio = wall_ratio(full, pert);
         let _ = writeln!(
             out,
             "| {what} | {own:.2e} | {level:.2e} | {} | {} | {ratio} |",
