@@ -30,6 +30,7 @@ use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, first_non_finite,
     flush_subnormals,
 };
+use nalgebra::linalg::balancing::{balance_parlett_reinsch, unbalance};
 use nalgebra::{DMatrix, SVector};
 use std::ops::ControlFlow;
 
@@ -142,10 +143,16 @@ fn blocks(pattern: &[Vec<(usize, f64)>]) -> Vec<Vec<usize>> {
 
 /// `[e^A, φ1(A), …, φp(A)]` from one exponential of the augmented matrix
 /// `[[A, I, 0…], [0, 0, I…], …, [0…0]]` of size `(p+1)m` (Al-Mohy & Higham 2011, Thm 2.1).
+///
+/// `A` is balanced first (`B = D⁻¹AD` with powers of two, exact): a modal block
+/// `h[[0, 1], [−ω², 0]]` has norm `hω²` but spectral radius `hω`, and the scaling and squaring
+/// of the exponential works on the norm. The φ-functions of `A` are `D φ(B) D⁻¹`.
 fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
     let m = a.nrows();
+    let mut b = a.clone();
+    let d = balance_parlett_reinsch(&mut b);
     let mut aug = DMatrix::<f64>::zeros((p + 1) * m, (p + 1) * m);
-    aug.view_mut((0, 0), (m, m)).copy_from(a);
+    aug.view_mut((0, 0), (m, m)).copy_from(&b);
     for k in 0..p {
         for i in 0..m {
             aug[(k * m + i, (k + 1) * m + i)] = 1.0;
@@ -153,7 +160,11 @@ fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
     }
     let ex = aug.exp();
     (0..=p)
-        .map(|k| ex.view((0, k * m), (m, m)).into_owned())
+        .map(|k| {
+            let mut f = ex.view((0, k * m), (m, m)).into_owned();
+            unbalance(&mut f, &d);
+            f
+        })
         .collect()
 }
 
@@ -421,6 +432,11 @@ mod tests {
             })
             .unwrap();
         let exact = stiff_exact(omega, 1.0);
+        eprintln!(
+            "stiff oscillator: errors {:.2e} (q), {:.2e} (q̇)",
+            (out.y[0] - exact[0]).abs(),
+            (out.y[1] - exact[1]).abs()
+        );
         // Displacement to 1e-10 of the amplitude; the velocity is ω times larger.
         assert!(
             (out.y[0] - exact[0]).abs() < 1e-12,
