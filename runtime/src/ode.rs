@@ -632,7 +632,10 @@ impl Integrator for Dopri5 {
             h = h.min(self.h_max);
             // The step ends at the next load breakpoint or at the end, and is stretched to
             // it when within 1 % (no sliver of a step after it).
-            while next_stop < stops.len() && stops[next_stop] <= t {
+            // A breakpoint within round-off of `t` counts as passed (no zero-length step).
+            while next_stop < stops.len()
+                && stops[next_stop] <= t + 16.0 * f64::EPSILON * t.abs().max(1.0)
+            {
                 next_stop += 1;
             }
             let target = stops.get(next_stop).copied().unwrap_or(t_end);
