@@ -99,8 +99,7 @@ impl Operators {
     ) -> SVector<f64, N> {
         let vals: [&[f64]; K] = terms.map(|(op, _)| self.val[op].as_slice());
         let xs: [&[f64]; K] = terms.map(|(_, x)| x.as_slice());
-        let mut out = SVector::<f64, N>::zeros();
-        for (i, o) in out.iter_mut().enumerate() {
+        SVector::<f64, N>::from_fn(|i, _| {
             let (start, end) = (self.row_start[i], self.row_start[i + 1]);
             let mut acc = 0.0;
             for (k, &j) in (start..end).zip(&self.col[start..end]) {
@@ -108,9 +107,21 @@ impl Operators {
                     acc += vals[t][k] * xs[t][j];
                 }
             }
-            *o = acc;
+            acc
+        })
+    }
+
+    /// `f −= L z` in place (the nonlinear remainder from a right-hand side).
+    fn subtract_linear<const N: usize>(&self, z: &SVector<f64, N>, f: &mut SVector<f64, N>) {
+        let l = &self.val[L];
+        for (i, fi) in f.iter_mut().enumerate() {
+            let (start, end) = (self.row_start[i], self.row_start[i + 1]);
+            let mut acc = *fi;
+            for (k, &j) in (start..end).zip(&self.col[start..end]) {
+                acc -= l[k] * z[j];
+            }
+            *fi = acc;
         }
-        out
     }
 }
 
@@ -301,7 +312,8 @@ impl ExpRk4 {
             sys.rhs(t, z, &mut f)
                 .map_err(|e| IntegrateError::from_rhs(e, t))?;
             *evals += 1;
-            Ok(f - ops.apply([(L, z)]))
+            ops.subtract_linear(z, &mut f);
+            Ok(f)
         };
         let n1 = nonlinear(t, u)?;
         let u2 = ops.apply([(E_HALF, u), (A21, &n1)]);
