@@ -27,8 +27,8 @@
 //! passes over the pattern.
 
 use crate::ode::{
-    IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, first_non_finite,
-    flush_subnormals,
+    IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, check_step,
+    integrate_fixed,
 };
 use nalgebra::linalg::balancing::{balance_parlett_reinsch, unbalance};
 use nalgebra::{DMatrix, SVector};
@@ -337,70 +337,35 @@ impl Integrator for ExpRk4 {
         t0: f64,
         y0: SVector<f64, N>,
         t_out: &[f64],
-        mut observer: O,
+        observer: O,
     ) -> Result<Outcome<N>, IntegrateError>
     where
         S: OdeSystem<N>,
         O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
     {
-        if !(self.h.is_finite() && self.h > 0.0) {
-            return Err(IntegrateError::InvalidSetting {
-                reason: format!(
-                    "exponential RK4 step must be positive and finite, got {}",
-                    self.h
-                ),
-            });
-        }
+        check_step("exponential RK4", self.h)?;
         check_outputs(t0, t_out)?;
-        let f0 = sys.factorizations();
         let mut stats = Stats::default();
         let l_rows = linear_part(sys, t0, &y0, &mut stats.rhs_evals)?;
         let mut ops: Option<Operators> = None;
-        let (mut t, mut y) = (t0, y0);
-        let mut stopped = false;
-        for &tout in t_out {
-            let span = tout - t;
-            if span > 0.0 {
-                let n = ((span / self.h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-                let h = span / n as f64;
+        integrate_fixed(
+            self.h,
+            self.max_steps,
+            sys,
+            t0,
+            y0,
+            t_out,
+            observer,
+            stats,
+            |sys, t, y, h, stats| {
                 // Equal output intervals give steps equal to round-off: keep the operators.
                 let ops = match ops.take() {
                     Some(o) if (o.h - h).abs() <= 1e-9 * h => ops.insert(o),
                     _ => ops.insert(Operators::new(&l_rows, h)?),
                 };
-                for i in 0..n {
-                    if stats.steps >= self.max_steps {
-                        return Err(IntegrateError::MaxSteps {
-                            t,
-                            max_steps: self.max_steps,
-                        });
-                    }
-                    let y1 = Self::step(ops, sys, t, &y, &mut stats.rhs_evals)?;
-                    let t1 = if i + 1 == n { tout } else { t + h };
-                    if let Some(k) = first_non_finite(&y1) {
-                        return Err(IntegrateError::NonFinite {
-                            t: t1,
-                            what: format!("state component {k}"),
-                        });
-                    }
-                    t = t1;
-                    y = y1;
-                    flush_subnormals(&mut y);
-                    stats.steps += 1;
-                }
-            }
-            if observer(t, &y).is_break() {
-                stopped = true;
-                break;
-            }
-        }
-        stats.factorizations = sys.factorizations() - f0;
-        Ok(Outcome {
-            t,
-            y,
-            stats,
-            stopped,
-        })
+                Self::step(ops, sys, t, y, &mut stats.rhs_evals)
+            },
+        )
     }
 }
 

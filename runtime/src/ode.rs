@@ -249,6 +249,85 @@ fn rk4_step<const N: usize, S: OdeSystem<N>>(
     Ok(y + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0))
 }
 
+/// `InvalidSetting` unless the fixed step `h` of the scheme `name` is positive and finite.
+pub(crate) fn check_step(name: &str, h: f64) -> Result<(), IntegrateError> {
+    if h.is_finite() && h > 0.0 {
+        Ok(())
+    } else {
+        Err(IntegrateError::InvalidSetting {
+            reason: format!("{name} step must be positive and finite, got {h}"),
+        })
+    }
+}
+
+/// The fixed-step run shared by RK4 and the exponential scheme: each interval between output
+/// times is split into `⌈Δt/h_max⌉` equal steps (so output times are hit exactly),
+/// `step(sys, t, y, h, stats)` advances one step, and every new state is checked (finite,
+/// subnormals flushed) before the next. `stats` may carry set-up work already counted.
+// `Integrator::integrate`'s parameters plus the scheme's step, budget, counters and stepper.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn integrate_fixed<const N: usize, S, O>(
+    h_max: f64,
+    max_steps: usize,
+    sys: &mut S,
+    t0: f64,
+    y0: SVector<f64, N>,
+    t_out: &[f64],
+    mut observer: O,
+    mut stats: Stats,
+    mut step: impl FnMut(
+        &mut S,
+        f64,
+        &SVector<f64, N>,
+        f64,
+        &mut Stats,
+    ) -> Result<SVector<f64, N>, IntegrateError>,
+) -> Result<Outcome<N>, IntegrateError>
+where
+    S: OdeSystem<N>,
+    O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
+{
+    let f0 = sys.factorizations();
+    let (mut t, mut y) = (t0, y0);
+    let mut stopped = false;
+    for &tout in t_out {
+        let span = tout - t;
+        if span > 0.0 {
+            // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
+            let n = ((span / h_max) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+            let h = span / n as f64;
+            for i in 0..n {
+                if stats.steps >= max_steps {
+                    return Err(IntegrateError::MaxSteps { t, max_steps });
+                }
+                let y1 = step(sys, t, &y, h, &mut stats)?;
+                let t1 = if i + 1 == n { tout } else { t + h };
+                if let Some(k) = first_non_finite(&y1) {
+                    return Err(IntegrateError::NonFinite {
+                        t: t1,
+                        what: format!("state component {k}"),
+                    });
+                }
+                t = t1;
+                y = y1;
+                flush_subnormals(&mut y);
+                stats.steps += 1;
+            }
+        }
+        if observer(t, &y).is_break() {
+            stopped = true;
+            break;
+        }
+    }
+    stats.factorizations = sys.factorizations() - f0;
+    Ok(Outcome {
+        t,
+        y,
+        stats,
+        stopped,
+    })
+}
+
 impl Integrator for Rk4 {
     fn integrate<const N: usize, S, O>(
         &self,
@@ -256,69 +335,31 @@ impl Integrator for Rk4 {
         t0: f64,
         y0: SVector<f64, N>,
         t_out: &[f64],
-        mut observer: O,
+        observer: O,
     ) -> Result<Outcome<N>, IntegrateError>
     where
         S: OdeSystem<N>,
         O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
     {
-        if !(self.h.is_finite() && self.h > 0.0) {
-            return Err(IntegrateError::InvalidSetting {
-                reason: format!("RK4 step must be positive and finite, got {}", self.h),
-            });
-        }
+        check_step("RK4", self.h)?;
         check_outputs(t0, t_out)?;
-        let f0 = sys.factorizations();
-        let mut stats = Stats::default();
-        let (mut t, mut y) = (t0, y0);
         let mut k1 = SVector::zeros();
-        for &tout in t_out {
-            let span = tout - t;
-            if span > 0.0 {
-                // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
-                let n = ((span / self.h) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-                let h = span / n as f64;
-                for i in 0..n {
-                    if stats.steps >= self.max_steps {
-                        return Err(IntegrateError::MaxSteps {
-                            t,
-                            max_steps: self.max_steps,
-                        });
-                    }
-                    sys.rhs(t, &y, &mut k1)
-                        .map_err(|e| IntegrateError::from_rhs(e, t))?;
-                    stats.rhs_evals += 1;
-                    let y1 = rk4_step(sys, t, &y, &k1, h, &mut stats.rhs_evals)?;
-                    let t1 = if i + 1 == n { tout } else { t + h };
-                    if let Some(i) = first_non_finite(&y1) {
-                        return Err(IntegrateError::NonFinite {
-                            t: t1,
-                            what: format!("state component {i}"),
-                        });
-                    }
-                    t = t1;
-                    y = y1;
-                    flush_subnormals(&mut y);
-                    stats.steps += 1;
-                }
-            }
-            if observer(t, &y).is_break() {
-                stats.factorizations = sys.factorizations() - f0;
-                return Ok(Outcome {
-                    t,
-                    y,
-                    stats,
-                    stopped: true,
-                });
-            }
-        }
-        stats.factorizations = sys.factorizations() - f0;
-        Ok(Outcome {
-            t,
-            y,
-            stats,
-            stopped: false,
-        })
+        integrate_fixed(
+            self.h,
+            self.max_steps,
+            sys,
+            t0,
+            y0,
+            t_out,
+            observer,
+            Stats::default(),
+            |sys, t, y, h, stats| {
+                sys.rhs(t, y, &mut k1)
+                    .map_err(|e| IntegrateError::from_rhs(e, t))?;
+                stats.rhs_evals += 1;
+                rk4_step(sys, t, y, &k1, h, &mut stats.rhs_evals)
+            },
+        )
     }
 }
 
