@@ -63,13 +63,24 @@ fn chart_writes_csv_and_charts() {
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("reference convergence"), "{stdout}");
-    // The winners and the perturbation-against-full comparison, as printed.
+    // The winners and the perturbation-against-full comparison: every band row names a run of
+    // each model, and the comparison rows end in a finite positive wall-time ratio.
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(stdout.contains(&summary), "summary.md is what was printed");
-    assert!(
-        summary.contains("| 1e-3 | ") && summary.contains("| θ (rad) | "),
-        "{summary}"
-    );
+    let band_rows: Vec<&str> = summary.lines().filter(|l| l.starts_with("| 1e-")).collect();
+    assert_eq!(band_rows.len(), 7, "{summary}");
+    assert!(band_rows[0].contains("perturbation + ") && band_rows[0].contains("full + "));
+    for what in ["| tip (m) | ", "| θ (rad) | "] {
+        let row = summary.lines().find(|l| l.starts_with(what)).expect(what);
+        let ratio: f64 = row
+            .trim_end_matches(" |")
+            .rsplit("| ")
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(ratio.is_finite() && ratio > 0.0, "{row}");
+    }
 
     let mut rdr = csv::Reader::from_path(out.join("work_precision.csv")).unwrap();
     let h = rdr.headers().unwrap().clone();

@@ -448,6 +448,20 @@ where
     F: FirstOrderModel<NY0, NX0, NY1, NX1>,
     L: Loads,
 {
+    /// `(ẏ0, ẋ0 = M0r⁻¹ f0)` at `(y0, x0)` with the loads already in `self.u`: the zero order
+    /// of both [`OdeSystem::rhs`] and the split scheme.
+    pub(crate) fn zero_order(
+        &self,
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+    ) -> (SVector<f64, NY0>, SVector<f64, NX0>) {
+        let mut ydot0 = SVector::zeros();
+        self.zero.kinematics(y0, x0, &mut ydot0);
+        let mut f0 = SVector::zeros();
+        self.zero.forcing(y0, x0, &self.u, &mut f0);
+        (ydot0, self.m0r_inv * f0)
+    }
+
     /// The right-hand side from the zero-order model and the first-order one's terms, for
     /// models without [`FirstOrderModel::perturbation_rates`] (loads already in `self.u`).
     fn compose_rates(
@@ -457,10 +471,7 @@ where
         (ydot0, xdot0, ydot1, xdot1): &mut PerturbationParts<NY0, NX0, NY1, NX1>,
     ) -> Result<(), RhsError> {
         // Zero order first: the first-order coefficients need ẋ0.
-        self.zero.kinematics(y0, x0, ydot0);
-        let mut f0 = SVector::<f64, NX0>::zeros();
-        self.zero.forcing(y0, x0, &self.u, &mut f0);
-        *xdot0 = self.m0r_inv * f0;
+        (*ydot0, *xdot0) = self.zero_order(y0, x0);
         let at = OperatingPoint {
             t,
             y0,

@@ -45,13 +45,9 @@ where
         t: f64,
         y0: &SVector<f64, NY0>,
         x0: &SVector<f64, NX0>,
-    ) -> Result<(SVector<f64, NY0>, SVector<f64, NX0>), IntegrateError> {
+    ) -> (SVector<f64, NY0>, SVector<f64, NX0>) {
         self.loads.eval_into(t, &mut self.u);
-        let mut yd = SVector::zeros();
-        self.zero.kinematics(y0, x0, &mut yd);
-        let mut f = SVector::zeros();
-        self.zero.forcing(y0, x0, &self.u, &mut f);
-        Ok((yd, self.m0r_inv * f))
+        self.zero_order(y0, x0)
     }
 
     /// `A`, `b` of the first-order system at the zero-order state `(y0, x0)` at `t`.
@@ -61,7 +57,7 @@ where
         y0: &SVector<f64, NY0>,
         x0: &SVector<f64, NX0>,
     ) -> Result<Linear<N1>, IntegrateError> {
-        let (_, xd0) = self.zero_rates(t, y0, x0)?;
+        let (_, xd0) = self.zero_rates(t, y0, x0);
         let at = OperatingPoint {
             t,
             y0,
@@ -161,18 +157,18 @@ where
             for _ in 0..steps {
                 let (y0, x0, y1, x1) = Self::parts(&z);
                 // Zero order: classical RK4.
-                let (k1y, k1x) = self.zero_rates(t, &y0, &x0)?;
+                let (k1y, k1x) = self.zero_rates(t, &y0, &x0);
                 let (k2y, k2x) = self.zero_rates(
                     t + h / 2.0,
                     &(y0 + k1y * (h / 2.0)),
                     &(x0 + k1x * (h / 2.0)),
-                )?;
+                );
                 let (k3y, k3x) = self.zero_rates(
                     t + h / 2.0,
                     &(y0 + k2y * (h / 2.0)),
                     &(x0 + k2x * (h / 2.0)),
-                )?;
-                let (k4y, k4x) = self.zero_rates(t + h, &(y0 + k3y * h), &(x0 + k3x * h))?;
+                );
+                let (k4y, k4x) = self.zero_rates(t + h, &(y0 + k3y * h), &(x0 + k3x * h));
                 let y0n = y0 + (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (h / 6.0);
                 let x0n = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
                 // First order: (I − h/2 A₊) z₊ = (I + h/2 A) z + h/2 (b + b₊).
