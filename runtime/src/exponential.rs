@@ -22,9 +22,9 @@
 //! solve per step, and it applies to the full model as much as to the perturbation model.
 //!
 //! Cost: `L` is block diagonal after a permutation when modes do not couple through it (the
-//! mass-centre beam: one 2×2 block per mode), so the operators are stored on that pattern and
-//! their exponentials are taken block by block; a step costs five right-hand sides plus ten
-//! passes over the pattern.
+//! mass-centre beam: one 2×2 block per mode), so the operators are stored by block and their
+//! exponentials are taken block by block; a step costs five right-hand sides, five passes of
+//! `L` and seven passes over the blocks that read thirteen operators.
 
 use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, check_step,
@@ -63,9 +63,9 @@ impl ExpRk4 {
     }
 }
 
-/// Indices into [`Operators`]'s values: `L`, `e^{hL}`, `e^{hL/2}`, then `h a_ij` and `h b_i` of
+/// Indices into [`Operators`]'s values: `−L`, `e^{hL}`, `e^{hL/2}`, then `h a_ij` and `h b_i` of
 /// the Hochbruck–Ostermann tableau (see [`ExpRk4`]).
-const L: usize = 0;
+const L_NEG: usize = 0;
 const E: usize = 1;
 const E_HALF: usize = 2;
 const A21: usize = 3;
@@ -81,47 +81,69 @@ const B4: usize = 12;
 const B5: usize = 13;
 const N_OPS: usize = 14;
 
-/// The operators of one step size, all on the block pattern of `L` (dense within a block,
-/// zero across blocks), in compressed rows sharing one pattern, each operator's values in its
-/// own array so that a pass reads only the operators it uses.
+/// The operators of one step size, all block diagonal on the blocks of `L` (dense within a
+/// block, zero across). Blocks are grouped by size: a mode uncoupled from the rest is a 2×2
+/// block, a coordinate nothing acts on is 1×1, and both are applied with their entries in
+/// registers and each state entry read once per block; larger blocks (modes coupled through
+/// the rigid rows) are dense row-major. Each operator's values sit in their own arrays, so a
+/// pass streams only the operators it uses.
 struct Operators {
     h: f64,
-    row_start: Vec<usize>,
-    col: Vec<usize>,
-    val: [Vec<f64>; N_OPS],
+    /// State index of each 1×1 block.
+    singles: Vec<usize>,
+    /// State indices `(i, j)` of each 2×2 block.
+    pairs: Vec<[usize; 2]>,
+    /// State indices of each larger block, sorted, and the offset of its values.
+    dense: Vec<(Vec<usize>, usize)>,
+    /// Per operator: 1×1 values, 2×2 values `[a_ii, a_ij, a_ji, a_jj]`, larger blocks row-major.
+    single_val: [Vec<f64>; N_OPS],
+    pair_val: [Vec<[f64; 4]>; N_OPS],
+    dense_val: [Vec<f64>; N_OPS],
 }
 
 impl Operators {
-    /// `Σ_k op_k x_k` for the `K` (operator, vector) pairs, in one pass.
-    fn apply<const N: usize, const K: usize>(
+    /// `out += Σ_k op_k x_k` for the `K` (operator, vector) pairs, in one pass.
+    fn add_to<const N: usize, const K: usize>(
         &self,
+        out: &mut SVector<f64, N>,
         terms: [(usize, &SVector<f64, N>); K],
-    ) -> SVector<f64, N> {
-        let vals: [&[f64]; K] = terms.map(|(op, _)| self.val[op].as_slice());
-        let xs: [&[f64]; K] = terms.map(|(_, x)| x.as_slice());
-        SVector::<f64, N>::from_fn(|i, _| {
-            let (start, end) = (self.row_start[i], self.row_start[i + 1]);
-            let mut acc = 0.0;
-            for (k, &j) in (start..end).zip(&self.col[start..end]) {
-                for t in 0..K {
-                    acc += vals[t][k] * xs[t][j];
-                }
+    ) {
+        for (b, &i) in self.singles.iter().enumerate() {
+            let mut acc = out[i];
+            for &(op, x) in &terms {
+                acc += self.single_val[op][b] * x[i];
             }
-            acc
-        })
+            out[i] = acc;
+        }
+        for (b, &[i, j]) in self.pairs.iter().enumerate() {
+            let (mut ai, mut aj) = (out[i], out[j]);
+            for &(op, x) in &terms {
+                let [a, bb, c, d] = self.pair_val[op][b];
+                let (xi, xj) = (x[i], x[j]);
+                ai += a * xi + bb * xj;
+                aj += c * xi + d * xj;
+            }
+            out[i] = ai;
+            out[j] = aj;
+        }
+        for (idx, offset) in &self.dense {
+            let m = idx.len();
+            for (r, &i) in idx.iter().enumerate() {
+                let mut acc = out[i];
+                for &(op, x) in &terms {
+                    let row = &self.dense_val[op][offset + r * m..offset + (r + 1) * m];
+                    for (v, &j) in row.iter().zip(idx) {
+                        acc += v * x[j];
+                    }
+                }
+                out[i] = acc;
+            }
+        }
     }
 
     /// `f −= L z` in place (the nonlinear remainder from a right-hand side).
     fn subtract_linear<const N: usize>(&self, z: &SVector<f64, N>, f: &mut SVector<f64, N>) {
-        let l = &self.val[L];
-        for (i, fi) in f.iter_mut().enumerate() {
-            let (start, end) = (self.row_start[i], self.row_start[i + 1]);
-            let mut acc = *fi;
-            for (k, &j) in (start..end).zip(&self.col[start..end]) {
-                acc -= l[k] * z[j];
-            }
-            *fi = acc;
-        }
+        self.add_to(f, [(L_NEG, z)]);
     }
 }
 
@@ -182,8 +204,15 @@ fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
 impl Operators {
     /// The operators for step `h` from `L` given as sparse rows.
     fn new(l_rows: &[Vec<(usize, f64)>], h: f64) -> Result<Self, IntegrateError> {
-        let n = l_rows.len();
-        let mut rows: Vec<Vec<(usize, [f64; N_OPS])>> = vec![Vec::new(); n];
+        let mut out = Self {
+            h,
+            singles: Vec::new(),
+            pairs: Vec::new(),
+            dense: Vec::new(),
+            single_val: std::array::from_fn(|_| Vec::new()),
+            pair_val: std::array::from_fn(|_| Vec::new()),
+            dense_val: std::array::from_fn(|_| Vec::new()),
+        };
         for idx in blocks(l_rows) {
             let m = idx.len();
             let pos = |j: usize| {
@@ -204,8 +233,8 @@ impl Operators {
                 .expect("four matrices");
             let a52 = &p2h * 0.5 - &p3 + &p2 * 0.25 - &p3h * 0.5;
             let a54 = &p2h * 0.25 - &a52;
-            let ops = [
-                lb.clone(),
+            let ops: [DMatrix<f64>; N_OPS] = [
+                -lb,
                 e,
                 e_half,
                 &p1h * (0.5 * h),
@@ -228,31 +257,27 @@ impl Operators {
                     ),
                 });
             }
-            for (r, &i) in idx.iter().enumerate() {
-                rows[i] = idx
-                    .iter()
-                    .enumerate()
-                    .map(|(c, &j)| (j, std::array::from_fn(|k| ops[k][(r, c)])))
-                    .filter(|(_, v)| v.iter().any(|x| *x != 0.0))
-                    .collect();
-            }
-        }
-        let mut out = Self {
-            h,
-            row_start: Vec::with_capacity(n + 1),
-            col: Vec::new(),
-            val: std::array::from_fn(|_| Vec::new()),
-        };
-        for row in rows {
-            out.row_start.push(out.col.len());
-            for (j, v) in row {
-                out.col.push(j);
-                for (dst, x) in out.val.iter_mut().zip(v) {
-                    dst.push(x);
+            match m {
+                1 => {
+                    out.singles.push(idx[0]);
+                    for (dst, op) in out.single_val.iter_mut().zip(&ops) {
+                        dst.push(op[(0, 0)]);
+                    }
+                }
+                2 => {
+                    out.pairs.push([idx[0], idx[1]]);
+                    for (dst, op) in out.pair_val.iter_mut().zip(&ops) {
+                        dst.push([op[(0, 0)], op[(0, 1)], op[(1, 0)], op[(1, 1)]]);
+                    }
+                }
+                _ => {
+                    out.dense.push((idx, out.dense_val[0].len()));
+                    for (dst, op) in out.dense_val.iter_mut().zip(&ops) {
+                        dst.extend(op.transpose().iter());
+                    }
                 }
             }
         }
-        out.row_start.push(out.col.len());
         Ok(out)
     }
 }
@@ -316,16 +341,26 @@ impl ExpRk4 {
             Ok(f)
         };
         let n1 = nonlinear(t, u)?;
-        let u2 = ops.apply([(E_HALF, u), (A21, &n1)]);
-        let n2 = nonlinear(t + 0.5 * h, &u2)?;
-        let u3 = ops.apply([(E_HALF, u), (A31, &n1), (A32, &n2)]);
-        let n3 = nonlinear(t + 0.5 * h, &u3)?;
+        // e^{hL/2} u starts three stages and e^{hL} u two: each is formed once.
+        let mut e_half_u = SVector::zeros();
+        ops.add_to(&mut e_half_u, [(E_HALF, u)]);
+        let mut e_u = SVector::zeros();
+        ops.add_to(&mut e_u, [(E, u)]);
+        let mut stage = e_half_u;
+        ops.add_to(&mut stage, [(A21, &n1)]);
+        let n2 = nonlinear(t + 0.5 * h, &stage)?;
+        stage = e_half_u;
+        ops.add_to(&mut stage, [(A31, &n1), (A32, &n2)]);
+        let n3 = nonlinear(t + 0.5 * h, &stage)?;
         let n23 = n2 + n3;
-        let u4 = ops.apply([(E, u), (A41, &n1), (A42, &n23)]);
-        let n4 = nonlinear(t + h, &u4)?;
-        let u5 = ops.apply([(E_HALF, u), (A51, &n1), (A52, &n23), (A54, &n4)]);
-        let n5 = nonlinear(t + 0.5 * h, &u5)?;
-        let next = ops.apply([(E, u), (B1, &n1), (B4, &n4), (B5, &n5)]);
+        stage = e_u;
+        ops.add_to(&mut stage, [(A41, &n1), (A42, &n23)]);
+        let n4 = nonlinear(t + h, &stage)?;
+        stage = e_half_u;
+        ops.add_to(&mut stage, [(A51, &n1), (A52, &n23), (A54, &n4)]);
+        let n5 = nonlinear(t + 0.5 * h, &stage)?;
+        let mut next = e_u;
+        ops.add_to(&mut next, [(B1, &n1), (B4, &n4), (B5, &n5)]);
         Ok(next)
     }
 }
@@ -359,10 +394,10 @@ impl Integrator for ExpRk4 {
             stats,
             |sys, t, y, h, stats| {
                 // Equal output intervals give steps equal to round-off: keep the operators.
-                let ops = match ops.take() {
-                    Some(o) if (o.h - h).abs() <= 1e-9 * h => ops.insert(o),
-                    _ => ops.insert(Operators::new(&l_rows, h)?),
-                };
+                if ops.as_ref().is_none_or(|o| (o.h - h).abs() > 1e-9 * h) {
+                    ops = Some(Operators::new(&l_rows, h)?);
+                }
+                let ops = ops.as_ref().expect("operators were just built");
                 Self::step(ops, sys, t, y, &mut stats.rhs_evals)
             },
         )
@@ -494,6 +529,50 @@ mod tests {
         let s = slope(stiff[0], stiff[2], 2);
         assert!(s > 3.8, "stiff-linear order {s}: {stiff:?}");
         assert!(stiff[0] < 1e-8, "{stiff:?}");
+    }
+
+    /// `ż = A z` with `A` a 3×3 block (dense path), a 2×2 block and a 1×1 one, interleaved:
+    /// the scheme is `e^{hA}` exactly, so it must match the matrix exponential to round-off
+    /// whatever the block layout.
+    struct Linear6(nalgebra::SMatrix<f64, 6, 6>);
+    impl OdeSystem<6> for Linear6 {
+        fn rhs(
+            &mut self,
+            _t: f64,
+            z: &SVector<f64, 6>,
+            dz: &mut SVector<f64, 6>,
+        ) -> Result<(), RhsError> {
+            *dz = self.0 * z;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn every_block_layout_is_exact_on_a_linear_system() {
+        // Blocks {0, 2, 5} (3×3), {1, 4} (2×2), {3} (1×1).
+        let mut a = nalgebra::SMatrix::<f64, 6, 6>::zeros();
+        for (i, j, v) in [
+            (0, 2, 2.0),
+            (2, 0, -2.0),
+            (0, 0, -0.5),
+            (2, 5, 1.0),
+            (5, 2, -1.5),
+            (5, 5, -3.0),
+            (1, 4, 1.0),
+            (4, 1, -400.0),
+            (3, 3, -0.25),
+        ] {
+            a[(i, j)] = v;
+        }
+        let z0 = SVector::<f64, 6>::from_column_slice(&[1.0, 0.3, -0.7, 2.0, 0.0, 0.4]);
+        let out = ExpRk4::new(0.05)
+            .integrate(&mut Linear6(a), 0.0, z0, &[1.0], |_, _| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+        let exact = a.exp() * z0;
+        let err = (out.y - exact).amax();
+        assert!(err < 1e-12, "error {err:.2e}: {} vs {}", out.y, exact);
     }
 
     #[test]
