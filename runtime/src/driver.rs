@@ -30,16 +30,18 @@ pub enum DriverError {
     },
 }
 
-fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
-    // Infinite and NaN are the all-ones exponent. A branch-free OR over the bits vectorises;
-    // an early-exit scan or a float sum (kept in order) does not, and this runs five times per
-    // right-hand side.
+/// No entry is infinite or NaN (the all-ones exponent). A branch-free OR over the bits
+/// vectorises; an early-exit scan or a float sum (kept in order) does not, and this runs on
+/// every right-hand side.
+fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
     const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    let bad = v
-        .as_slice()
+    !v.as_slice()
         .iter()
-        .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT));
-    if !bad {
+        .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT))
+}
+
+fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
+    if all_finite(v) {
         Ok(())
     } else {
         Err(RhsError::NonFinite { what })
@@ -131,9 +133,6 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
-        // An unstable step shows as a non-finite state: say so, rather than let a solve fail
-        // later and report a singular mass matrix.
-        check_finite(z, "state")?;
         let (y, x) = Self::parts(z);
         self.loads.eval_into(t, &mut self.u);
         let mut ydot = SVector::<f64, NY>::zeros();
@@ -142,7 +141,9 @@ where
         match self.model.accelerations(&y, &x, &self.u, &mut f) {
             Some(true) => {}
             Some(false) => {
-                // Cold path: tell an overflowing state (an unstable step) from a singular M.
+                // Cold path: tell an unstable step (a non-finite or overflowing state) from a
+                // singular M.
+                check_finite(z, "state")?;
                 let mut m = SMatrix::<f64, NX, NX>::zeros();
                 self.model.mass_matrix(&y, &mut m);
                 // Entries whose squares overflow break any factorisation: that is the state
@@ -159,16 +160,23 @@ where
                 self.model.mass_matrix(&y, &mut m);
                 self.model.forcing(&y, &x, &self.u, &mut f);
                 self.factorizations += 1;
-                let fac = Factorization::symmetric(m).ok_or(RhsError::SingularMassMatrix)?;
-                if !fac.solve_mut(&mut f) {
+                let solved = Factorization::symmetric(m).is_some_and(|fac| fac.solve_mut(&mut f));
+                if !solved {
+                    check_finite(z, "state")?;
                     return Err(RhsError::SingularMassMatrix);
                 }
             }
         }
-        check_finite(&ydot, "ẏ")?;
-        check_finite(&f, "ẋ")?;
         dz.fixed_rows_mut::<NY>(0).copy_from(&ydot);
         dz.fixed_rows_mut::<NX>(NY).copy_from(&f);
+        // One pass over the result; only if it fails, say where (and whether the state was
+        // already bad: an unstable step). A non-finite coordinate that no rate depends on
+        // (a position) is caught by the integrator's check of each new state.
+        if !all_finite(dz) {
+            check_finite(z, "state")?;
+            check_finite(&ydot, "ẏ")?;
+            check_finite(&f, "ẋ")?;
+        }
         Ok(())
     }
 
@@ -247,10 +255,13 @@ where
         if !self.m0.solve_mut(&mut f) {
             return Err(RhsError::SingularMassMatrix);
         }
-        check_finite(&ydot, "ẏ0")?;
-        check_finite(&f, "ẋ0")?;
         dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot);
         dz.fixed_rows_mut::<NX0>(NY0).copy_from(&f);
+        if !all_finite(dz) {
+            check_finite(z, "state")?;
+            check_finite(&ydot, "ẏ0")?;
+            check_finite(&f, "ẋ0")?;
+        }
         Ok(())
     }
 
@@ -396,7 +407,6 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
-        check_finite(z, "state")?;
         let state = Self::parts(z);
         self.loads.eval_into(t, &mut self.u);
         let mut rates = (
@@ -409,18 +419,24 @@ where
             .first
             .perturbation_rates(&state, &self.u, &mut rates)
             .is_none()
+            && let Err(e) = self.compose_rates(t, &state, &mut rates)
         {
-            self.compose_rates(t, &state, &mut rates)?;
+            check_finite(z, "state")?;
+            return Err(e);
         }
         let (ydot0, xdot0, ydot1, xdot1) = rates;
-        check_finite(&ydot0, "ẏ0")?;
-        check_finite(&xdot0, "ẋ0")?;
-        check_finite(&ydot1, "ẏ1")?;
-        check_finite(&xdot1, "ẋ1")?;
         dz.fixed_rows_mut::<NY0>(0).copy_from(&ydot0);
         dz.fixed_rows_mut::<NX0>(NY0).copy_from(&xdot0);
         dz.fixed_rows_mut::<NY1>(NY0 + NX0).copy_from(&ydot1);
         dz.fixed_rows_mut::<NX1>(NY0 + NX0 + NY1).copy_from(&xdot1);
+        // As in `FullOde`: one pass, and the culprit named only on failure.
+        if !all_finite(dz) {
+            check_finite(z, "state")?;
+            check_finite(&ydot0, "ẏ0")?;
+            check_finite(&xdot0, "ẋ0")?;
+            check_finite(&ydot1, "ẏ1")?;
+            check_finite(&xdot1, "ẋ1")?;
+        }
         Ok(())
     }
 

@@ -225,12 +225,16 @@ impl Operators {
                     lb[(r, pos(j))] = v;
                 }
             }
-            let [e, p1, p2, p3]: [DMatrix<f64>; 4] = phi_functions(&(&lb * h), 3)
-                .try_into()
-                .expect("four matrices");
             let [e_half, p1h, p2h, p3h]: [DMatrix<f64>; 4] = phi_functions(&(&lb * (0.5 * h)), 3)
                 .try_into()
                 .expect("four matrices");
+            // The full step's functions from the half step's, by the doubling formulas
+            // φ_k(2A) = 2^{-k} (e^A φ_k(A) + Σ_{j=1..k} φ_j(A) / (k−j)!): one exponential
+            // per block instead of two.
+            let e = &e_half * &e_half;
+            let p1 = (&e_half * &p1h + &p1h) * 0.5;
+            let p2 = (&e_half * &p2h + &p1h + &p2h) * 0.25;
+            let p3 = (&e_half * &p3h + &p1h * 0.5 + &p2h + &p3h) * 0.125;
             let a52 = &p2h * 0.5 - &p3 + &p2 * 0.25 - &p3h * 0.5;
             let a54 = &p2h * 0.25 - &a52;
             let ops: [DMatrix<f64>; N_OPS] = [

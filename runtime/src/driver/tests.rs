@@ -5,7 +5,7 @@ use crate::loads::{LoadProfile, LoadSet, NoLoads};
 use crate::model::{Momentum, Reconstruct, ValiditySample};
 use crate::monitor::ConservationMonitor;
 use crate::ode::{Dopri5, Integrator, Rk4};
-use nalgebra::{Matrix1, Matrix2, Matrix3, Vector1, Vector2, Vector3};
+use nalgebra::{Matrix1, Matrix2, Matrix3, Vector1, Vector2, Vector3, Vector4};
 use std::ops::ControlFlow;
 
 /// Rigid planar body, origin `o` on the body x axis at distance `s/m` from the mass centre
@@ -579,4 +579,25 @@ fn split_trapezoid_is_stable_where_rk4_is_not() {
     let err = split_error(stiff, y, x, h, 2.0).unwrap();
     eprintln!("stiff toy: split trapezoid at h = {h}: max error {err:.2e}");
     assert!(err < 1e-3, "{err}");
+}
+
+#[test]
+fn a_non_finite_state_is_reported_as_the_state() {
+    let mut full = ToyFull::new(TOY, toy_loads(), Some(2)).unwrap();
+    let mut pert = ToyPert::new(TOY, TOY, toy_loads(), Some(2)).unwrap();
+    // A velocity feeds every rate: the driver must blame the state, not a rate or M.
+    let z = ToyFull::state(&Vector2::new(0.1, 0.0), &Vector2::new(f64::NAN, 0.5));
+    let r = full.rhs(0.3, &z, &mut Vector4::zeros());
+    assert_eq!(r, Err(RhsError::NonFinite { what: "state" }));
+    let zp = ToyPert::state(
+        &Vector1::new(0.1),
+        &Vector1::new(f64::INFINITY),
+        &Vector2::zeros(),
+        &Vector2::zeros(),
+    );
+    let r = pert.rhs(0.3, &zp, &mut nalgebra::Vector6::zeros());
+    assert_eq!(r, Err(RhsError::NonFinite { what: "state" }));
+    // A finite state gives finite rates.
+    let z = ToyFull::state(&Vector2::new(0.1, 0.0), &Vector2::new(0.2, 0.5));
+    assert_eq!(full.rhs(0.3, &z, &mut Vector4::zeros()), Ok(()));
 }
