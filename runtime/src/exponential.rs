@@ -31,8 +31,9 @@ use crate::ode::{
     integrate_fixed,
 };
 use nalgebra::linalg::balancing::{balance_parlett_reinsch, unbalance};
-use nalgebra::{DMatrix, SVector};
+use nalgebra::{DMatrix, Matrix1, Matrix2, SMatrix, SVector};
 use std::ops::ControlFlow;
+use std::ops::{Add, Mul, Sub};
 
 /// Fixed-step exponential Runge–Kutta of stiff order 4 with `L` frozen at the initial state.
 ///
@@ -201,6 +202,90 @@ fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
         .collect()
 }
 
+/// `[e^{2A}, φ1(2A), φ2(2A), φ3(2A)]` from the functions of `A`, by the doubling formulas
+/// `φ_k(2A) = 2^{-k} (e^A φ_k(A) + Σ_{j=1..k} φ_j(A) / (k−j)!)`.
+fn double<T>([e, p1, p2, p3]: [T; 4]) -> [T; 4]
+where
+    T: Clone + Add<Output = T> + Mul<Output = T> + Mul<f64, Output = T>,
+{
+    [
+        e.clone() * e.clone(),
+        (e.clone() * p1.clone() + p1.clone()) * 0.5,
+        (e.clone() * p2.clone() + p1.clone() + p2.clone()) * 0.25,
+        (e * p3.clone() + p1 * 0.5 + p2 + p3) * 0.125,
+    ]
+}
+
+/// `[e^A, φ1(A), φ2(A), φ3(A)]` of a small fixed-size block, on the stack: balanced, scaled
+/// by `2^{-s}` to norm ≤ ½, summed as Taylor series `φ_k(X) = Σ_j X^j / (j+k)!` (to 16
+/// terms, truncation ≲ 1e-19), then doubled `s` times. Blocks of one or two coordinates are
+/// almost all of a flexible body's (one per mode), and this avoids the augmented exponential's
+/// allocations, which dominated the set-up.
+fn phi_small<const M: usize>(a: &SMatrix<f64, M, M>) -> [SMatrix<f64, M, M>; 4] {
+    let mut b = *a;
+    let d = balance_parlett_reinsch(&mut b);
+    let norm = b.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max);
+    if !norm.is_finite() {
+        // Reported by the caller's finiteness check.
+        return [SMatrix::repeat(f64::NAN); 4];
+    }
+    let s = if norm > 0.5 {
+        (norm / 0.5).log2().ceil() as i32
+    } else {
+        0
+    };
+    let x = b * 0.5f64.powi(s);
+    const TERMS: usize = 16;
+    // 1/(j+k)! for j < TERMS, k ≤ 3.
+    let mut inv_fact = [1.0; TERMS + 3];
+    for i in 1..inv_fact.len() {
+        inv_fact[i] = inv_fact[i - 1] / i as f64;
+    }
+    let mut phi = [SMatrix::<f64, M, M>::zeros(); 4];
+    let mut power = SMatrix::<f64, M, M>::identity();
+    for j in 0..TERMS {
+        for (k, p) in phi.iter_mut().enumerate() {
+            *p += power * inv_fact[j + k];
+        }
+        power *= x;
+    }
+    for _ in 0..s {
+        phi = double(phi);
+    }
+    for p in &mut phi {
+        unbalance(p, &d);
+    }
+    phi
+}
+
+/// The operators `[−L, e^{hL}, e^{hL/2}, h a_ij…, h b_i…]` of one block from its `L` and the
+/// φ-functions of `hL/2` (those of `hL` follow by doubling).
+fn tableau<T>(lb: T, half: [T; 4], h: f64) -> [T; N_OPS]
+where
+    T: Clone + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + Mul<f64, Output = T>,
+{
+    let [e, p1, p2, p3] = double(half.clone());
+    let [e_half, p1h, p2h, p3h] = half;
+    let a52 = p2h.clone() * 0.5 - p3.clone() + p2.clone() * 0.25 - p3h * 0.5;
+    let a54 = p2h.clone() * 0.25 - a52.clone();
+    [
+        lb * -1.0,
+        e,
+        e_half,
+        p1h.clone() * (0.5 * h),
+        (p1h.clone() * 0.5 - p2h.clone()) * h,
+        p2h.clone() * h,
+        (p1.clone() - p2.clone() * 2.0) * h,
+        p2.clone() * h,
+        (p1h * 0.5 - a52.clone() * 2.0 - a54.clone()) * h,
+        a52 * h,
+        a54 * h,
+        (p1.clone() - p2.clone() * 3.0 + p3.clone() * 4.0) * h,
+        (p3.clone() * 4.0 - p2.clone()) * h,
+        (p2 * 4.0 - p3 * 8.0) * h,
+    ]
+}
+
 impl Operators {
     /// The operators for step `h` from `L` given as sparse rows.
     fn new(l_rows: &[Vec<(usize, f64)>], h: f64) -> Result<Self, IntegrateError> {
@@ -212,6 +297,12 @@ impl Operators {
             single_val: std::array::from_fn(|_| Vec::new()),
             pair_val: std::array::from_fn(|_| Vec::new()),
             dense_val: std::array::from_fn(|_| Vec::new()),
+        };
+        let not_finite = || IntegrateError::InvalidSetting {
+            reason: format!(
+                "exponential of h·L is not finite at h = {h} (L has an unstable eigenvalue of \
+                 size ≳ 700/h)"
+            ),
         };
         for idx in blocks(l_rows) {
             let m = idx.len();
@@ -225,56 +316,37 @@ impl Operators {
                     lb[(r, pos(j))] = v;
                 }
             }
-            let [e_half, p1h, p2h, p3h]: [DMatrix<f64>; 4] = phi_functions(&(&lb * (0.5 * h)), 3)
-                .try_into()
-                .expect("four matrices");
-            // The full step's functions from the half step's, by the doubling formulas
-            // φ_k(2A) = 2^{-k} (e^A φ_k(A) + Σ_{j=1..k} φ_j(A) / (k−j)!): one exponential
-            // per block instead of two.
-            let e = &e_half * &e_half;
-            let p1 = (&e_half * &p1h + &p1h) * 0.5;
-            let p2 = (&e_half * &p2h + &p1h + &p2h) * 0.25;
-            let p3 = (&e_half * &p3h + &p1h * 0.5 + &p2h + &p3h) * 0.125;
-            let a52 = &p2h * 0.5 - &p3 + &p2 * 0.25 - &p3h * 0.5;
-            let a54 = &p2h * 0.25 - &a52;
-            let ops: [DMatrix<f64>; N_OPS] = [
-                -lb,
-                e,
-                e_half,
-                &p1h * (0.5 * h),
-                (&p1h * 0.5 - &p2h) * h,
-                &p2h * h,
-                (&p1 - &p2 * 2.0) * h,
-                &p2 * h,
-                (&p1h * 0.5 - &a52 * 2.0 - &a54) * h,
-                &a52 * h,
-                &a54 * h,
-                (&p1 - &p2 * 3.0 + &p3 * 4.0) * h,
-                (&p3 * 4.0 - &p2) * h,
-                (&p2 * 4.0 - &p3 * 8.0) * h,
-            ];
-            if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
-                return Err(IntegrateError::InvalidSetting {
-                    reason: format!(
-                        "exponential of h·L is not finite at h = {h} (L has an unstable \
-                         eigenvalue of size ≳ 700/h)"
-                    ),
-                });
-            }
             match m {
                 1 => {
+                    let l = Matrix1::new(lb[(0, 0)]);
+                    let ops = tableau(l, phi_small(&(l * (0.5 * h))), h);
+                    if ops.iter().any(|op| !op[0].is_finite()) {
+                        return Err(not_finite());
+                    }
                     out.singles.push(idx[0]);
                     for (dst, op) in out.single_val.iter_mut().zip(&ops) {
-                        dst.push(op[(0, 0)]);
+                        dst.push(op[0]);
                     }
                 }
                 2 => {
+                    let l = Matrix2::from_fn(|r, c| lb[(r, c)]);
+                    let ops = tableau(l, phi_small(&(l * (0.5 * h))), h);
+                    if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
+                        return Err(not_finite());
+                    }
                     out.pairs.push([idx[0], idx[1]]);
                     for (dst, op) in out.pair_val.iter_mut().zip(&ops) {
                         dst.push([op[(0, 0)], op[(0, 1)], op[(1, 0)], op[(1, 1)]]);
                     }
                 }
                 _ => {
+                    let half: [DMatrix<f64>; 4] = phi_functions(&(&lb * (0.5 * h)), 3)
+                        .try_into()
+                        .expect("four matrices");
+                    let ops = tableau(lb, half, h);
+                    if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
+                        return Err(not_finite());
+                    }
                     out.dense.push((idx, out.dense_val[0].len()));
                     for (dst, op) in out.dense_val.iter_mut().zip(&ops) {
                         dst.extend(op.transpose().iter());
@@ -577,6 +649,43 @@ mod tests {
         let exact = a.exp() * z0;
         let err = (out.y - exact).amax();
         assert!(err < 1e-12, "error {err:.2e}: {} vs {}", out.y, exact);
+    }
+
+    #[test]
+    fn small_block_phi_functions_match_the_augmented_exponential() {
+        let modal = |hw: f64, zeta: f64| Matrix2::new(0.0, hw, -hw, -2.0 * zeta * hw);
+        let blocks2 = [
+            modal(1e-3, 0.0),
+            modal(0.3, 0.02),
+            modal(5.0, 0.0),
+            modal(110.0, 0.0),
+            modal(1000.0, 0.001),
+            // Unbalanced: h[[0, 1], [−ω², 0]] with hω = 55, h = 5e-3.
+            Matrix2::new(0.0, 5e-3, -605_000.0, 0.0),
+            Matrix2::new(0.0, 0.01, 0.0, 0.0),
+            Matrix2::new(-0.7, 2.0, 0.3, 0.4),
+        ];
+        let check = |small: Vec<DMatrix<f64>>, a: DMatrix<f64>| {
+            for (k, (s, r)) in small.iter().zip(phi_functions(&a, 3)).enumerate() {
+                let scale = r.amax().max(1e-300);
+                let err = (s - &r).amax() / scale;
+                assert!(err < 1e-12, "φ{k} of {a}: relative error {err:.2e}");
+            }
+        };
+        for b in blocks2 {
+            let small = phi_small(&b)
+                .iter()
+                .map(|m| DMatrix::from_fn(2, 2, |r, c| m[(r, c)]))
+                .collect();
+            check(small, DMatrix::from_fn(2, 2, |r, c| b[(r, c)]));
+        }
+        for v in [0.0, -3.0, 2.5, -700.0, 1e-9] {
+            let small = phi_small(&Matrix1::new(v))
+                .iter()
+                .map(|m| DMatrix::from_element(1, 1, m[0]))
+                .collect();
+            check(small, DMatrix::from_element(1, 1, v));
+        }
     }
 
     #[test]

@@ -123,3 +123,44 @@ macro_rules! pair {
 
 pair!(n04, PlanarBeam, 7);
 pair!(n16, PlanarBeamN16, 19);
+
+/// Exponential RK4 (the chart's cheapest scheme on the slew) on the 16-mode beam under a
+/// constant torque: at t_end = 0.01 s the Jacobian and block exponentials plus one step, at
+/// t_end = 6 s the slew's 600 steps at h = 1e-2 s, so a step costs about `(t6 − t0.01) / 599`.
+mod exp_rk4 {
+    use super::*;
+    use quasiflex_runtime::{ExpRk4, Integrator};
+    use std::ops::ControlFlow;
+
+    type Pert = PerturbationOde<PlanarBeamN16, PlanarBeamN16, LoadSet, 3, 3, 19, 19, 44>;
+    type Full = FullOde<PlanarBeamN16, LoadSet, 19, 19, 38>;
+
+    fn run<const N: usize, S: OdeSystem<N>>(sys: &mut S, t_end: f64) -> SVector<f64, N> {
+        ExpRk4::new(1e-2)
+            .integrate(sys, 0.0, SVector::zeros(), &[t_end], |_, _| {
+                ControlFlow::Continue(())
+            })
+            .expect("a constant torque on the free beam integrates")
+            .y
+    }
+
+    fn pert() -> Pert {
+        Pert::new(Default::default(), Default::default(), loads(), Some(2)).unwrap()
+    }
+
+    fn full() -> Full {
+        Full::new(Default::default(), loads(), Some(2)).unwrap()
+    }
+
+    #[divan::bench(args = [0.01, 6.0])]
+    fn perturbation(b: Bencher, t_end: f64) {
+        let mut ode = pert();
+        b.bench_local(|| run(&mut ode, black_box(t_end)));
+    }
+
+    #[divan::bench(args = [0.01, 6.0])]
+    fn full_model(b: Bencher, t_end: f64) {
+        let mut ode = full();
+        b.bench_local(|| run(&mut ode, black_box(t_end)));
+    }
+}
