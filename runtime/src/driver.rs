@@ -30,14 +30,14 @@ pub enum DriverError {
     },
 }
 
-/// No entry is infinite or NaN (the all-ones exponent). A branch-free OR over the bits
-/// vectorises; an early-exit scan or a float sum (kept in order) does not, and this runs on
+/// No entry is infinite or NaN. `|x| ≤ f64::MAX` is false for both; as a branch-free AND of
+/// float comparisons it vectorises on baseline x86-64 (SSE2 has no 64-bit integer compare, so
+/// an exponent-bits test did not: 131 instructions for 44 entries, this 103), and it runs on
 /// every right-hand side.
 fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    !v.as_slice()
+    v.as_slice()
         .iter()
-        .fold(false, |bad, x| bad | (x.to_bits() & EXPONENT == EXPONENT))
+        .fold(true, |ok, x| ok & (x.abs() <= f64::MAX))
 }
 
 fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
