@@ -44,7 +44,7 @@ pub trait OdeSystem<const N: usize> {
         0
     }
 
-    /// Times at which `F` or its time derivative jumps (load breakpoints), sorted. An adaptive
+    /// Times at which `F` or its time derivative jumps (load breakpoints), sorted. Every
     /// integrator ends a step at each instead of stepping across the kink.
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
@@ -261,9 +261,12 @@ pub(crate) fn check_step(name: &str, h: f64) -> Result<(), IntegrateError> {
 }
 
 /// The fixed-step run shared by RK4 and the exponential scheme: each interval between output
-/// times is split into `⌈Δt/h_max⌉` equal steps (so output times are hit exactly),
-/// `step(sys, t, y, h, stats)` advances one step, and every new state is checked (finite,
-/// subnormals flushed) before the next. `stats` may carry set-up work already counted.
+/// times and load breakpoints is split into `⌈Δt/h_max⌉` equal steps (so output times and
+/// breakpoints are hit exactly: no step straddles a kink of the loads, which would cost the
+/// scheme its order), `step(sys, t, y, h, stats)` advances one step, and every new state is
+/// checked (finite, subnormals flushed) before the next. A stretch that ends at a breakpoint
+/// ends one ulp before it, so that its last stage samples the loads before the jump.
+/// `stats` may carry set-up work already counted.
 // `Integrator::integrate`'s parameters plus the scheme's step, budget, counters and stepper.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate_fixed<const N: usize, S, O>(
@@ -288,11 +291,27 @@ where
     O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
 {
     let f0 = sys.factorizations();
+    let breakpoints = sys.breakpoints();
+    let mut next_break = breakpoints.partition_point(|&b| b <= t0);
     let (mut t, mut y) = (t0, y0);
     let mut stopped = false;
     for &tout in t_out {
-        let span = tout - t;
-        if span > 0.0 {
+        while t < tout {
+            // The stretch ends at the next breakpoint before `tout`, else at `tout`.
+            while next_break < breakpoints.len() && breakpoints[next_break] <= t {
+                next_break += 1;
+            }
+            let (end, at_break) = match breakpoints.get(next_break) {
+                Some(&b) if b < tout => (b, true),
+                _ => (tout, breakpoints.get(next_break) == Some(&tout)),
+            };
+            let target = if at_break { end.next_down() } else { end };
+            if target <= t {
+                // A breakpoint within an ulp of `t` is passed already.
+                next_break += 1;
+                continue;
+            }
+            let span = target - t;
             // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
             let n = ((span / h_max) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
             let h = span / n as f64;
@@ -301,7 +320,7 @@ where
                     return Err(IntegrateError::MaxSteps { t, max_steps });
                 }
                 let y1 = step(sys, t, &y, h, &mut stats)?;
-                let t1 = if i + 1 == n { tout } else { t + h };
+                let t1 = if i + 1 == n { end } else { t + h };
                 if let Some(k) = first_non_finite(&y1) {
                     return Err(IntegrateError::NonFinite {
                         t: t1,

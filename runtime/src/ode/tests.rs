@@ -487,3 +487,42 @@ fn dopri5_ends_steps_at_declared_breakpoints() {
         "without the breakpoint: error {err_plain:e}, {rejected_plain} rejections"
     );
 }
+
+#[test]
+fn fixed_step_schemes_end_steps_at_declared_breakpoints() {
+    // h = 0.07 does not divide 0.3: without the declaration a step straddles the jump.
+    fn run<I: Integrator>(integ: &I, declare: bool) -> (f64, usize) {
+        let out = integ
+            .integrate(
+                &mut StepInput { declare },
+                0.0,
+                Vector1::new(0.0),
+                &[0.5, 1.0],
+                |_, _| ControlFlow::Continue(()),
+            )
+            .unwrap();
+        ((out.y[0] - 0.7).abs(), out.stats.steps)
+    }
+    for (name, declared, plain) in [
+        (
+            "rk4",
+            run(&Rk4::new(0.07), true),
+            run(&Rk4::new(0.07), false),
+        ),
+        (
+            "exp_rk4",
+            run(&crate::ExpRk4::new(0.07), true),
+            run(&crate::ExpRk4::new(0.07), false),
+        ),
+    ] {
+        // Piecewise linear, and each piece is integrated exactly.
+        assert!(declared.0 < 1e-14, "{name}: error {:e}", declared.0);
+        assert!(
+            plain.0 > 1e-3,
+            "{name}: without the breakpoint the error {:e} should be of the step's order",
+            plain.0
+        );
+        // [0, 0.3) in 5 steps and [0.3, 0.5] in 3, where [0, 0.5] alone takes 8; then 8.
+        assert_eq!((declared.1, plain.1), (16, 16), "{name}");
+    }
+}
