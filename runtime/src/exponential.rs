@@ -399,15 +399,16 @@ fn linear_part<const N: usize, S: OdeSystem<N>>(
 }
 
 impl ExpRk4 {
-    /// One step from `(t, u)`.
+    /// One step of length `h` from `(t, u)`, with operators built for a step within 1e-9 of
+    /// `h` (the stage times use `h` itself, so that a step into a breakpoint ends before it).
     fn step<const N: usize, S: OdeSystem<N>>(
         ops: &Operators,
         sys: &mut S,
         t: f64,
+        h: f64,
         u: &SVector<f64, N>,
         evals: &mut usize,
     ) -> Result<SVector<f64, N>, IntegrateError> {
-        let h = ops.h;
         let mut nonlinear = |t: f64, z: &SVector<f64, N>| -> Result<SVector<f64, N>, _> {
             let mut f = SVector::zeros();
             sys.rhs(t, z, &mut f)
@@ -474,7 +475,7 @@ impl Integrator for ExpRk4 {
                     ops = Some(Operators::new(&l_rows, h)?);
                 }
                 let ops = ops.as_ref().expect("operators were just built");
-                Self::step(ops, sys, t, y, &mut stats.rhs_evals)
+                Self::step(ops, sys, t, h, y, &mut stats.rhs_evals)
             },
         )
     }

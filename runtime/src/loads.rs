@@ -205,15 +205,28 @@ impl LoadProfile {
         }
     }
 
-    /// Times at which the profile or its derivative jumps (an adaptive integrator does better
-    /// stopping there).
+    /// Times at which the profile or one of its first two derivatives jumps (a fourth-order
+    /// step across such a point loses order; the integrators end steps there).
     pub fn breakpoints(&self) -> Vec<f64> {
         match self {
             Self::Constant { .. } => vec![],
             Self::Step { start, .. } => vec![*start],
             Self::BangBang {
-                start, duration, ..
-            } => vec![*start, start + 0.5 * duration, start + duration],
+                start,
+                duration,
+                ramp,
+                ..
+            } => {
+                let (mid, end) = (start + 0.5 * duration, start + duration);
+                match ramp {
+                    // Shorter ramps meet the flat top with a jump in ü; at the default length
+                    // the two ramps of a half meet at their common peak, smoothly.
+                    Some(r) if *r < 0.25 * duration => {
+                        vec![*start, start + r, mid - r, mid, mid + r, end - r, end]
+                    }
+                    _ => vec![*start, mid, end],
+                }
+            }
             Self::Sine { start, .. } => vec![*start],
             Self::Table { points } => points.iter().map(|p| p[0]).collect(),
         }
@@ -333,6 +346,44 @@ mod tests {
             ramp: Some(1.5),
         };
         assert!(bad.validate().unwrap_err().contains("ramp"));
+    }
+
+    #[test]
+    fn bang_bang_declares_where_its_second_derivative_jumps() {
+        let profile = |ramp| LoadProfile::BangBang {
+            amplitude: 5.0,
+            start: 1.0,
+            duration: 4.0,
+            ramp,
+        };
+        assert_eq!(profile(None).breakpoints(), vec![1.0, 3.0, 5.0]);
+        assert_eq!(
+            profile(Some(0.5)).breakpoints(),
+            vec![1.0, 1.5, 2.5, 3.0, 3.5, 4.5, 5.0]
+        );
+        // One-sided second differences either side of a point: ü jumps by ~1e2 at each
+        // declared point (ramp curvature ½(π/r)²·A), while across a smooth point it changes
+        // by O(d). The default ramps meet at their common peak: no jump there.
+        let jump = |p: &LoadProfile, b: f64| {
+            let d = 1e-4;
+            let left = (p.value(b - 2.0 * d) - 2.0 * p.value(b - d) + p.value(b)) / (d * d);
+            let right = (p.value(b) - 2.0 * p.value(b + d) + p.value(b + 2.0 * d)) / (d * d);
+            (right - left).abs()
+        };
+        for ramp in [None, Some(0.5)] {
+            let p = profile(ramp);
+            for b in p.breakpoints() {
+                assert!(
+                    jump(&p, b) > 10.0,
+                    "{ramp:?}: ü is continuous at the declared {b}"
+                );
+            }
+        }
+        assert!(
+            jump(&profile(None), 2.0) < 0.1,
+            "the default ramps meet smoothly"
+        );
+        assert!(jump(&profile(Some(0.5)), 2.0) < 0.1, "flat top");
     }
 
     #[test]

@@ -260,13 +260,90 @@ pub(crate) fn check_step(name: &str, h: f64) -> Result<(), IntegrateError> {
     }
 }
 
-/// The fixed-step run shared by RK4 and the exponential scheme: each interval between output
-/// times and load breakpoints is split into `⌈Δt/h_max⌉` equal steps (so output times and
-/// breakpoints are hit exactly: no step straddles a kink of the loads, which would cost the
-/// scheme its order), `step(sys, t, y, h, stats)` advances one step, and every new state is
-/// checked (finite, subnormals flushed) before the next. A stretch that ends at a breakpoint
-/// ends one ulp before it, so that its last stage samples the loads before the jump.
-/// `stats` may carry set-up work already counted.
+/// Equal steps of a fixed-step scheme from `t` to an output time, cut at the load
+/// breakpoints on the way.
+pub(crate) struct Stretch {
+    /// Where the stretch ends (an output time or a breakpoint); the time after its last step.
+    pub end: f64,
+    /// Where its last step's last stage samples the loads: `end`, or one ulp before it if it
+    /// is a breakpoint (the loads' value there is already the one after the jump).
+    target: f64,
+    /// Number of equal steps.
+    pub steps: usize,
+    /// Their length, `(target − t) / steps`.
+    pub h: f64,
+    /// `end` is a load breakpoint: the loads may jump there.
+    pub at_break: bool,
+}
+
+impl Stretch {
+    /// The length of step `i` from `t`: `h`, except that the last step ends exactly at the
+    /// target (`t + h` would drift from it by the round-off of the earlier steps).
+    pub(crate) fn step_length(&self, i: usize, t: f64) -> f64 {
+        if i + 1 == self.steps {
+            self.target - t
+        } else {
+            self.h
+        }
+    }
+}
+
+/// Cuts the run into [`Stretch`]es: each interval between output times and load breakpoints
+/// in `⌈Δt/h_max⌉` equal steps, so that no step straddles a kink of the loads (which would cost
+/// a scheme its order) and output times are hit exactly.
+pub(crate) struct Stretches {
+    breakpoints: Vec<f64>,
+    next_break: usize,
+    h_max: f64,
+}
+
+impl Stretches {
+    pub(crate) fn new(breakpoints: Vec<f64>, t0: f64, h_max: f64) -> Self {
+        let next_break = breakpoints.partition_point(|&b| b <= t0);
+        Self {
+            breakpoints,
+            next_break,
+            h_max,
+        }
+    }
+
+    /// The next stretch from `t` towards `tout`; `None` once `t` has reached it.
+    pub(crate) fn next(&mut self, t: f64, tout: f64) -> Option<Stretch> {
+        loop {
+            if t >= tout {
+                return None;
+            }
+            let bps = &self.breakpoints;
+            while self.next_break < bps.len() && bps[self.next_break] <= t {
+                self.next_break += 1;
+            }
+            let (end, at_break) = match bps.get(self.next_break) {
+                Some(&b) if b < tout => (b, true),
+                _ => (tout, bps.get(self.next_break) == Some(&tout)),
+            };
+            let target = if at_break { end.next_down() } else { end };
+            if target <= t {
+                // A breakpoint within an ulp of `t` is passed already.
+                self.next_break += 1;
+                continue;
+            }
+            let span = target - t;
+            // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
+            let steps = ((span / self.h_max) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+            return Some(Stretch {
+                end,
+                target,
+                steps,
+                h: span / steps as f64,
+                at_break,
+            });
+        }
+    }
+}
+
+/// The fixed-step run shared by RK4 and the exponential scheme, in [`Stretches`]:
+/// `step(sys, t, y, h, stats)` advances one step, and every new state is checked (finite,
+/// subnormals flushed) before the next. `stats` may carry set-up work already counted.
 // `Integrator::integrate`'s parameters plus the scheme's step, budget, counters and stepper.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn integrate_fixed<const N: usize, S, O>(
@@ -291,36 +368,21 @@ where
     O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
 {
     let f0 = sys.factorizations();
-    let breakpoints = sys.breakpoints();
-    let mut next_break = breakpoints.partition_point(|&b| b <= t0);
+    let mut stretches = Stretches::new(sys.breakpoints(), t0, h_max);
     let (mut t, mut y) = (t0, y0);
     let mut stopped = false;
     for &tout in t_out {
-        while t < tout {
-            // The stretch ends at the next breakpoint before `tout`, else at `tout`.
-            while next_break < breakpoints.len() && breakpoints[next_break] <= t {
-                next_break += 1;
-            }
-            let (end, at_break) = match breakpoints.get(next_break) {
-                Some(&b) if b < tout => (b, true),
-                _ => (tout, breakpoints.get(next_break) == Some(&tout)),
-            };
-            let target = if at_break { end.next_down() } else { end };
-            if target <= t {
-                // A breakpoint within an ulp of `t` is passed already.
-                next_break += 1;
-                continue;
-            }
-            let span = target - t;
-            // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
-            let n = ((span / h_max) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
-            let h = span / n as f64;
-            for i in 0..n {
+        while let Some(stretch) = stretches.next(t, tout) {
+            for i in 0..stretch.steps {
                 if stats.steps >= max_steps {
                     return Err(IntegrateError::MaxSteps { t, max_steps });
                 }
-                let y1 = step(sys, t, &y, h, &mut stats)?;
-                let t1 = if i + 1 == n { end } else { t + h };
+                let y1 = step(sys, t, &y, stretch.step_length(i, t), &mut stats)?;
+                let t1 = if i + 1 == stretch.steps {
+                    stretch.end
+                } else {
+                    t + stretch.h
+                };
                 if let Some(k) = first_non_finite(&y1) {
                     return Err(IntegrateError::NonFinite {
                         t: t1,

@@ -137,74 +137,70 @@ where
         let eye = SMatrix::<f64, N1, N1>::identity();
         let mut stopped = false;
         let mut carried: Option<Linear<N1>> = None;
+        crate::ode::check_outputs(t0, t_out)?;
+        let mut stretches = crate::ode::Stretches::new(self.loads.breakpoints(), t0, scheme.h);
         for &to in t_out {
-            if to < t {
-                return Err(IntegrateError::InvalidSetting {
-                    reason: format!("output time {to} before {t}"),
-                });
-            }
-            // The shave keeps an interval that is a whole number of steps from taking one more.
-            let steps = if to > t {
-                (((to - t) / scheme.h) * (1.0 - 1e-12)).ceil().max(1.0) as usize
-            } else {
-                0
-            };
-            let h = if steps > 0 {
-                (to - t) / steps as f64
-            } else {
-                0.0
-            };
-            for _ in 0..steps {
-                let (y0, x0, y1, x1) = Self::parts(&z);
-                // Zero order: classical RK4.
-                let (k1y, k1x) = self.zero_rates(t, &y0, &x0);
-                let (k2y, k2x) = self.zero_rates(
-                    t + h / 2.0,
-                    &(y0 + k1y * (h / 2.0)),
-                    &(x0 + k1x * (h / 2.0)),
-                );
-                let (k3y, k3x) = self.zero_rates(
-                    t + h / 2.0,
-                    &(y0 + k2y * (h / 2.0)),
-                    &(x0 + k2x * (h / 2.0)),
-                );
-                let (k4y, k4x) = self.zero_rates(t + h, &(y0 + k3y * h), &(x0 + k3x * h));
-                let y0n = y0 + (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (h / 6.0);
-                let x0n = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
-                // First order: (I − h/2 A₊) z₊ = (I + h/2 A) z + h/2 (b + b₊).
-                // The end of the last step is the start of this one: reuse its coefficients.
-                let now = match carried.take() {
-                    Some(lin) => lin,
-                    None => {
-                        stats.rhs_evals += 1;
-                        self.linear::<N1>(t, &y0, &x0)?
+            while let Some(stretch) = stretches.next(t, to) {
+                for i in 0..stretch.steps {
+                    let h = stretch.step_length(i, t);
+                    let (y0, x0, y1, x1) = Self::parts(&z);
+                    // Zero order: classical RK4.
+                    let (k1y, k1x) = self.zero_rates(t, &y0, &x0);
+                    let (k2y, k2x) = self.zero_rates(
+                        t + h / 2.0,
+                        &(y0 + k1y * (h / 2.0)),
+                        &(x0 + k1x * (h / 2.0)),
+                    );
+                    let (k3y, k3x) = self.zero_rates(
+                        t + h / 2.0,
+                        &(y0 + k2y * (h / 2.0)),
+                        &(x0 + k2x * (h / 2.0)),
+                    );
+                    let (k4y, k4x) = self.zero_rates(t + h, &(y0 + k3y * h), &(x0 + k3x * h));
+                    let y0n = y0 + (k1y + k2y * 2.0 + k3y * 2.0 + k4y) * (h / 6.0);
+                    let x0n = x0 + (k1x + k2x * 2.0 + k3x * 2.0 + k4x) * (h / 6.0);
+                    // First order: (I − h/2 A₊) z₊ = (I + h/2 A) z + h/2 (b + b₊).
+                    // The end of the last step is the start of this one: reuse its coefficients.
+                    let now = match carried.take() {
+                        Some(lin) => lin,
+                        None => {
+                            stats.rhs_evals += 1;
+                            self.linear::<N1>(t, &y0, &x0)?
+                        }
+                    };
+                    let next = self.linear::<N1>(t + h, &y0n, &x0n)?;
+                    stats.rhs_evals += 5;
+                    let mut z1 = SVector::<f64, N1>::zeros();
+                    z1.fixed_rows_mut::<NY1>(0).copy_from(&y1);
+                    z1.fixed_rows_mut::<NX1>(NY1).copy_from(&x1);
+                    let mut rhs = (eye + now.a * (h / 2.0)) * z1 + (now.b + next.b) * (h / 2.0);
+                    let lu = Lu::new(eye - next.a * (h / 2.0))
+                        .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
+                    stats.factorizations += 1;
+                    lu.solve_mut(&mut rhs);
+                    carried = Some(next);
+                    let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
+                    let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
+                    z = Self::state(&y0n, &x0n, &y1n, &x1n);
+                    crate::ode::flush_subnormals(&mut z);
+                    t = if i + 1 == stretch.steps {
+                        stretch.end
+                    } else {
+                        t + h
+                    };
+                    stats.steps += 1;
+                    if let Some(bad) = z.iter().position(|v| !v.is_finite()) {
+                        return Err(IntegrateError::NonFinite {
+                            t,
+                            what: format!("state component {bad}"),
+                        });
                     }
-                };
-                let next = self.linear::<N1>(t + h, &y0n, &x0n)?;
-                stats.rhs_evals += 5;
-                let mut z1 = SVector::<f64, N1>::zeros();
-                z1.fixed_rows_mut::<NY1>(0).copy_from(&y1);
-                z1.fixed_rows_mut::<NX1>(NY1).copy_from(&x1);
-                let mut rhs = (eye + now.a * (h / 2.0)) * z1 + (now.b + next.b) * (h / 2.0);
-                let lu = Lu::new(eye - next.a * (h / 2.0))
-                    .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
-                stats.factorizations += 1;
-                lu.solve_mut(&mut rhs);
-                carried = Some(next);
-                let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
-                let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
-                z = Self::state(&y0n, &x0n, &y1n, &x1n);
-                crate::ode::flush_subnormals(&mut z);
-                t += h;
-                stats.steps += 1;
-                if let Some(bad) = z.iter().position(|v| !v.is_finite()) {
-                    return Err(IntegrateError::NonFinite {
-                        t,
-                        what: format!("state component {bad}"),
-                    });
+                }
+                if stretch.at_break {
+                    // The loads jump here: the next step's coefficients are not the last one's.
+                    carried = None;
                 }
             }
-            t = to;
             if observer(t, &z).is_break() {
                 stopped = true;
                 break;

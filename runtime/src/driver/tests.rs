@@ -508,20 +508,31 @@ fn split_error(
     h: f64,
     t_end: f64,
 ) -> Result<f64, crate::IntegrateError> {
+    split_error_under(toy, toy_loads, y, x, h, t_end)
+}
+
+fn split_error_under(
+    toy: Toy,
+    loads: fn() -> LoadSet,
+    y: Vector2<f64>,
+    x: Vector2<f64>,
+    h: f64,
+    t_end: f64,
+) -> Result<f64, crate::IntegrateError> {
     use crate::split::SplitTrapezoid;
     let (mut y0, mut x0, mut y1, mut x1) = Default::default();
     toy.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
     let z0 = ToyPert::state(&y0, &x0, &y1, &x1);
     let times: Vec<f64> = (1..=20).map(|i| i as f64 * t_end / 20.0).collect();
     let mut reference = vec![];
-    let mut p = ToyPert::new(toy, toy, toy_loads(), Some(2)).unwrap();
+    let mut p = ToyPert::new(toy, toy, loads(), Some(2)).unwrap();
     Dopri5::new(1e-12, 1e-14)
         .integrate(&mut p, 0.0, z0, &times, |_, z| {
             reference.push(*z);
             ControlFlow::Continue(())
         })
         .unwrap();
-    let mut p = ToyPert::new(toy, toy, toy_loads(), Some(2)).unwrap();
+    let mut p = ToyPert::new(toy, toy, loads(), Some(2)).unwrap();
     let mut k = 0;
     let mut worst: f64 = 0.0;
     p.integrate_split::<4, _>(SplitTrapezoid { h }, 0.0, z0, &times, |_, z| {
@@ -551,6 +562,48 @@ fn split_trapezoid_converges_at_order_two() {
     let slope = (errs[0] / errs[2]).ln() / (hs[0] / hs[2]).ln();
     eprintln!("split trapezoid errors {errs:?}, slope {slope:.3}");
     assert!((slope - 2.0).abs() < 0.2, "slope {slope}");
+}
+
+#[test]
+fn split_trapezoid_keeps_order_two_across_a_load_step() {
+    // Steps in both loads at times off every step grid: the scheme ends a step at each (and
+    // does not carry the coefficients across the jump), so it converges cleanly at order 2.
+    fn steps() -> LoadSet {
+        LoadSet::new(vec![
+            LoadProfile::Step {
+                amplitude: 3.0,
+                start: 0.3337,
+            },
+            LoadProfile::Step {
+                amplitude: -1.0,
+                start: 1.2221,
+            },
+        ])
+    }
+    let hs = [1e-3, 5e-4, 2.5e-4];
+    let errs: Vec<f64> = hs
+        .iter()
+        .map(|&h| {
+            split_error_under(
+                TOY,
+                steps,
+                Vector2::new(0.1, 0.02),
+                Vector2::new(-0.3, 0.5),
+                h,
+                2.0,
+            )
+            .unwrap()
+        })
+        .collect();
+    // Each halving divides the error by 4: measured 4.00 and 4.00. With the jumps inside
+    // steps the ratios were 3.31 and 5.51 (the O(h) error of each straddled jump depends on
+    // where in its step the jump falls).
+    let ratios = [errs[0] / errs[1], errs[1] / errs[2]];
+    eprintln!("split trapezoid across load steps: errors {errs:?}, ratios {ratios:?}");
+    assert!(
+        ratios.iter().all(|r| (r - 4.0).abs() < 0.1),
+        "error ratios {ratios:?}"
+    );
 }
 
 #[test]
