@@ -44,8 +44,8 @@ use std::ops::{Add, Mul, Sub};
 /// `u₊ = e^{hL} u + h (b1 N1 + b4 N4 + b5 N5)` with `b1 = φ1 − 3φ2 + 4φ3`, `b4 = 4φ3 − φ2`,
 /// `b5 = 4φ2 − 8φ3`.
 ///
-/// Each interval between output times is split into `⌈Δt/h⌉` equal steps, as in
-/// [`crate::Rk4`]. Global error `O(h⁴)` in the non-stiff part, exact on `ż = L z`.
+/// Each interval between output times and load breakpoints is split into `⌈Δt/h⌉` equal
+/// steps, as in [`crate::Rk4`]. Global error `O(h⁴)` in the non-stiff part, exact on `ż = L z`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ExpRk4 {
     /// Maximum step, s.

@@ -203,8 +203,9 @@ pub(crate) fn first_non_finite<const N: usize>(y: &SVector<f64, N>) -> Option<us
 
 /// Classical fourth-order Runge–Kutta with a fixed step.
 ///
-/// Each interval between output times is split into `⌈Δt/h⌉` equal steps, so output times are
-/// hit exactly and the step never exceeds `h`. Global error `O(h⁴)`.
+/// Each interval between output times and load breakpoints is split into `⌈Δt/h⌉` equal steps,
+/// so output times are hit exactly, no step straddles a jump of the loads and the step never
+/// exceeds `h`. Global error `O(h⁴)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rk4 {
     /// Maximum step, s.

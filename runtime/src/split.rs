@@ -14,7 +14,8 @@ use nalgebra::{SMatrix, SVector};
 /// Fixed-step split integrator: RK4 (zero order) + trapezoidal rule (first order).
 #[derive(Debug, Clone, Copy)]
 pub struct SplitTrapezoid {
-    /// Largest step, s; each output interval is divided into equal steps no longer than this.
+    /// Largest step, s; each interval between output times and load breakpoints is divided
+    /// into equal steps no longer than this.
     pub h: f64,
 }
 
