@@ -23,8 +23,8 @@
 //!
 //! Cost: `L` is block diagonal after a permutation when modes do not couple through it (the
 //! mass-centre beam: one 2×2 block per mode), so the operators are stored by block and their
-//! exponentials are taken block by block; a step costs five right-hand sides, five passes of
-//! `L` and seven passes over the blocks that read thirteen operators.
+//! exponentials are taken block by block; a step costs five right-hand sides and eight passes
+//! over the blocks (four of them products with `L`).
 
 use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, check_step,
@@ -64,23 +64,21 @@ impl ExpRk4 {
     }
 }
 
-/// Indices into [`Operators`]'s values: `−L`, `e^{hL}`, `e^{hL/2}`, then `h a_ij` and `h b_i` of
-/// the Hochbruck–Ostermann tableau (see [`ExpRk4`]).
+/// Indices into [`Operators`]'s values: `−L`, then `h a_ij` and `h b_i` of the
+/// Hochbruck–Ostermann tableau (see [`ExpRk4`]; the step never needs `e^{hL}` itself).
 const L_NEG: usize = 0;
-const E: usize = 1;
-const E_HALF: usize = 2;
-const A21: usize = 3;
-const A31: usize = 4;
-const A32: usize = 5;
-const A41: usize = 6;
-const A42: usize = 7;
-const A51: usize = 8;
-const A52: usize = 9;
-const A54: usize = 10;
-const B1: usize = 11;
-const B4: usize = 12;
-const B5: usize = 13;
-const N_OPS: usize = 14;
+const A21: usize = 1;
+const A31: usize = 2;
+const A32: usize = 3;
+const A41: usize = 4;
+const A42: usize = 5;
+const A51: usize = 6;
+const A52: usize = 7;
+const A54: usize = 8;
+const B1: usize = 9;
+const B4: usize = 10;
+const B5: usize = 11;
+const N_OPS: usize = 12;
 
 /// The operators of one step size, all block diagonal on the blocks of `L` (dense within a
 /// block, zero across). Blocks are grouped by size: a mode uncoupled from the rest is a 2×2
@@ -258,20 +256,18 @@ fn phi_small<const M: usize>(a: &SMatrix<f64, M, M>) -> [SMatrix<f64, M, M>; 4] 
     phi
 }
 
-/// The operators `[−L, e^{hL}, e^{hL/2}, h a_ij…, h b_i…]` of one block from its `L` and the
-/// φ-functions of `hL/2` (those of `hL` follow by doubling).
+/// The operators `[−L, h a_ij…, h b_i…]` of one block from its `L` and the φ-functions of
+/// `hL/2` (those of `hL` follow by doubling).
 fn tableau<T>(lb: T, half: [T; 4], h: f64) -> [T; N_OPS]
 where
     T: Clone + Add<Output = T> + Sub<Output = T> + Mul<Output = T> + Mul<f64, Output = T>,
 {
-    let [e, p1, p2, p3] = double(half.clone());
-    let [e_half, p1h, p2h, p3h] = half;
+    let [_, p1, p2, p3] = double(half.clone());
+    let [_, p1h, p2h, p3h] = half;
     let a52 = p2h.clone() * 0.5 - p3.clone() + p2.clone() * 0.25 - p3h * 0.5;
     let a54 = p2h.clone() * 0.25 - a52.clone();
     [
         lb * -1.0,
-        e,
-        e_half,
         p1h.clone() * (0.5 * h),
         (p1h.clone() * 0.5 - p2h.clone()) * h,
         p2h.clone() * h,
@@ -409,35 +405,38 @@ impl ExpRk4 {
         u: &SVector<f64, N>,
         evals: &mut usize,
     ) -> Result<SVector<f64, N>, IntegrateError> {
-        let mut nonlinear = |t: f64, z: &SVector<f64, N>| -> Result<SVector<f64, N>, _> {
+        // In increments `d_i = U_i − u`: the rows of the tableau sum to `c_i φ1(c_i hL)`, and
+        // `h c_i φ1(c_i hL) L = e^{c_i hL} − I`, so `U_i = u + Σ_j a_ij g_j` with
+        // `g_j = F(U_j) − L d_j` (`g_1 = F(u)`). That needs neither `e^{hL}u` nor `e^{hL/2}u`
+        // nor `L u`: eight passes over the blocks per step instead of twelve.
+        let mut rhs = |t: f64, z: &SVector<f64, N>| -> Result<SVector<f64, N>, _> {
             let mut f = SVector::zeros();
             sys.rhs(t, z, &mut f)
                 .map_err(|e| IntegrateError::from_rhs(e, t))?;
             *evals += 1;
-            ops.subtract_linear(z, &mut f);
             Ok(f)
         };
-        let n1 = nonlinear(t, u)?;
-        // e^{hL/2} u starts three stages and e^{hL} u two: each is formed once.
-        let mut e_half_u = SVector::zeros();
-        ops.add_to(&mut e_half_u, [(E_HALF, u)]);
-        let mut e_u = SVector::zeros();
-        ops.add_to(&mut e_u, [(E, u)]);
-        let mut stage = e_half_u;
-        ops.add_to(&mut stage, [(A21, &n1)]);
-        let n2 = nonlinear(t + 0.5 * h, &stage)?;
-        stage = e_half_u;
-        ops.add_to(&mut stage, [(A31, &n1), (A32, &n2)]);
-        let n3 = nonlinear(t + 0.5 * h, &stage)?;
-        let n23 = n2 + n3;
-        stage = e_u;
-        ops.add_to(&mut stage, [(A41, &n1), (A42, &n23)]);
-        let n4 = nonlinear(t + h, &stage)?;
-        stage = e_half_u;
-        ops.add_to(&mut stage, [(A51, &n1), (A52, &n23), (A54, &n4)]);
-        let n5 = nonlinear(t + 0.5 * h, &stage)?;
-        let mut next = e_u;
-        ops.add_to(&mut next, [(B1, &n1), (B4, &n4), (B5, &n5)]);
+        let g1 = rhs(t, u)?;
+        let mut rates = |t: f64, d: &SVector<f64, N>| -> Result<SVector<f64, N>, _> {
+            let mut f = rhs(t, &(u + d))?;
+            ops.subtract_linear(d, &mut f);
+            Ok(f)
+        };
+        let mut d = SVector::zeros();
+        ops.add_to(&mut d, [(A21, &g1)]);
+        let g2 = rates(t + 0.5 * h, &d)?;
+        d = SVector::zeros();
+        ops.add_to(&mut d, [(A31, &g1), (A32, &g2)]);
+        let g3 = rates(t + 0.5 * h, &d)?;
+        let g23 = g2 + g3;
+        d = SVector::zeros();
+        ops.add_to(&mut d, [(A41, &g1), (A42, &g23)]);
+        let g4 = rates(t + h, &d)?;
+        d = SVector::zeros();
+        ops.add_to(&mut d, [(A51, &g1), (A52, &g23), (A54, &g4)]);
+        let g5 = rates(t + 0.5 * h, &d)?;
+        let mut next = *u;
+        ops.add_to(&mut next, [(B1, &g1), (B4, &g4), (B5, &g5)]);
         Ok(next)
     }
 }
