@@ -264,28 +264,26 @@ pub(crate) fn check_step(name: &str, h: f64) -> Result<(), IntegrateError> {
 /// Equal steps of a fixed-step scheme from `t` to an output time, cut at the load
 /// breakpoints on the way.
 pub(crate) struct Stretch {
-    /// Where the stretch ends (an output time or a breakpoint); the time after its last step.
+    /// Where the stretch starts.
+    start: f64,
+    /// Where it ends (an output time or a breakpoint): the time after its last step.
     pub end: f64,
-    /// Where its last step's last stage samples the loads: `end`, or one ulp before it if it
-    /// is a breakpoint (the loads' value there is already the one after the jump).
-    target: f64,
     /// Number of equal steps.
     pub steps: usize,
-    /// Their length, `(target − t) / steps`.
+    /// Their length: `(end − start) / steps`, or a few ulps shorter if `end` is a breakpoint,
+    /// so that the last stage samples the loads before the jump (their value at a breakpoint is
+    /// already the one after it). Every step has this length: correcting the last one by the
+    /// drift of accumulated times would move the state off the time it is reported at (by
+    /// ~1e-14 s per output interval: 2e-13 rad in the slew's θ under RK4).
     pub h: f64,
     /// `end` is a load breakpoint: the loads may jump there.
     pub at_break: bool,
 }
 
 impl Stretch {
-    /// The length of step `i` from `t`: `h`, except that the last step ends exactly at the
-    /// target (`t + h` would drift from it by the round-off of the earlier steps).
-    pub(crate) fn step_length(&self, i: usize, t: f64) -> f64 {
-        if i + 1 == self.steps {
-            self.target - t
-        } else {
-            self.h
-        }
+    /// The start time of step `i` (a product, so that it does not drift with `i`).
+    pub(crate) fn time(&self, i: usize) -> f64 {
+        self.start + i as f64 * self.h
     }
 }
 
@@ -322,9 +320,14 @@ impl Stretches {
                 Some(&b) if b < tout => (b, true),
                 _ => (tout, bps.get(self.next_break) == Some(&tout)),
             };
-            let target = if at_break { end.next_down() } else { end };
+            // `start + steps·h` is within two ulps of the target: four keep it before a jump.
+            let target = if at_break {
+                end - 4.0 * f64::EPSILON * end.abs()
+            } else {
+                end
+            };
             if target <= t {
-                // A breakpoint within an ulp of `t` is passed already.
+                // A breakpoint within a few ulps of `t` is passed already.
                 self.next_break += 1;
                 continue;
             }
@@ -332,8 +335,8 @@ impl Stretches {
             // Shave a relative 1e-12 so that span = n·h does not become n + 1 steps.
             let steps = ((span / self.h_max) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
             return Some(Stretch {
+                start: t,
                 end,
-                target,
                 steps,
                 h: span / steps as f64,
                 at_break,
@@ -378,11 +381,11 @@ where
                 if stats.steps >= max_steps {
                     return Err(IntegrateError::MaxSteps { t, max_steps });
                 }
-                let y1 = step(sys, t, &y, stretch.step_length(i, t), &mut stats)?;
+                let y1 = step(sys, stretch.time(i), &y, stretch.h, &mut stats)?;
                 let t1 = if i + 1 == stretch.steps {
                     stretch.end
                 } else {
-                    t + stretch.h
+                    stretch.time(i + 1)
                 };
                 if let Some(k) = first_non_finite(&y1) {
                     return Err(IntegrateError::NonFinite {

@@ -143,7 +143,8 @@ where
         for &to in t_out {
             while let Some(stretch) = stretches.next(t, to) {
                 for i in 0..stretch.steps {
-                    let h = stretch.step_length(i, t);
+                    let h = stretch.h;
+                    t = stretch.time(i);
                     let (y0, x0, y1, x1) = Self::parts(&z);
                     // Zero order: classical RK4.
                     let (k1y, k1x) = self.zero_rates(t, &y0, &x0);
@@ -187,7 +188,7 @@ where
                     t = if i + 1 == stretch.steps {
                         stretch.end
                     } else {
-                        t + h
+                        stretch.time(i + 1)
                     };
                     stats.steps += 1;
                     if let Some(bad) = z.iter().position(|v| !v.is_finite()) {
