@@ -30,8 +30,9 @@ use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, check_step,
     integrate_fixed,
 };
+use nalgebra::allocator::Allocator;
 use nalgebra::linalg::balancing::{balance_parlett_reinsch, unbalance};
-use nalgebra::{DMatrix, Matrix1, Matrix2, SMatrix, SVector};
+use nalgebra::{DMatrix, DefaultAllocator, Dim, Matrix1, Matrix2, OMatrix, SVector};
 use std::ops::ControlFlow;
 use std::ops::{Add, Mul, Sub};
 
@@ -127,13 +128,19 @@ impl Operators {
         }
         for (idx, offset) in &self.dense {
             let m = idx.len();
+            // Gather the block's entries of each vector once, so that every row is a dot
+            // product of two contiguous slices.
+            let mut gathered = [[0.0; N]; K];
+            for (g, &(_, x)) in gathered.iter_mut().zip(&terms) {
+                for (gc, &j) in g.iter_mut().zip(idx) {
+                    *gc = x[j];
+                }
+            }
             for (r, &i) in idx.iter().enumerate() {
                 let mut acc = out[i];
-                for &(op, x) in &terms {
+                for (g, &(op, _)) in gathered.iter().zip(&terms) {
                     let row = &self.dense_val[op][offset + r * m..offset + (r + 1) * m];
-                    for (v, &j) in row.iter().zip(idx) {
-                        acc += v * x[j];
-                    }
+                    acc += dot(row, &g[..m]);
                 }
                 out[i] = acc;
             }
@@ -144,6 +151,25 @@ impl Operators {
     fn subtract_linear<const N: usize>(&self, z: &SVector<f64, N>, f: &mut SVector<f64, N>) {
         self.add_to(f, [(L_NEG, z)]);
     }
+}
+
+/// `Σ a_k b_k` in four independent lanes, which the compiler vectorises (a single running sum
+/// must keep its order and does not).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (a4, b4) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = a4
+        .remainder()
+        .iter()
+        .zip(b4.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    let lanes = a4.zip(b4).fold([0.0; 4], |mut acc, (x, y)| {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+        acc
+    });
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + tail
 }
 
 /// Connected components of the sparsity graph of `L` (union–find), each sorted.
@@ -173,33 +199,6 @@ fn blocks(pattern: &[Vec<(usize, f64)>]) -> Vec<Vec<usize>> {
     groups.into_iter().filter(|g| !g.is_empty()).collect()
 }
 
-/// `[e^A, φ1(A), …, φp(A)]` from one exponential of the augmented matrix
-/// `[[A, I, 0…], [0, 0, I…], …, [0…0]]` of size `(p+1)m` (Al-Mohy & Higham 2011, Thm 2.1).
-///
-/// `A` is balanced first (`B = D⁻¹AD` with powers of two, exact): a modal block
-/// `h[[0, 1], [−ω², 0]]` has norm `hω²` but spectral radius `hω`, and the scaling and squaring
-/// of the exponential works on the norm. The φ-functions of `A` are `D φ(B) D⁻¹`.
-fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
-    let m = a.nrows();
-    let mut b = a.clone();
-    let d = balance_parlett_reinsch(&mut b);
-    let mut aug = DMatrix::<f64>::zeros((p + 1) * m, (p + 1) * m);
-    aug.view_mut((0, 0), (m, m)).copy_from(&b);
-    for k in 0..p {
-        for i in 0..m {
-            aug[(k * m + i, (k + 1) * m + i)] = 1.0;
-        }
-    }
-    let ex = aug.exp();
-    (0..=p)
-        .map(|k| {
-            let mut f = ex.view((0, k * m), (m, m)).into_owned();
-            unbalance(&mut f, &d);
-            f
-        })
-        .collect()
-}
-
 /// `[e^{2A}, φ1(2A), φ2(2A), φ3(2A)]` from the functions of `A`, by the doubling formulas
 /// `φ_k(2A) = 2^{-k} (e^A φ_k(A) + Σ_{j=1..k} φ_j(A) / (k−j)!)`.
 fn double<T>([e, p1, p2, p3]: [T; 4]) -> [T; 4]
@@ -214,40 +213,50 @@ where
     ]
 }
 
-/// `[e^A, φ1(A), φ2(A), φ3(A)]` of a small fixed-size block, on the stack: balanced, scaled
-/// by `2^{-s}` to norm ≤ ½, summed as Taylor series `φ_k(X) = Σ_j X^j / (j+k)!` (to 16
-/// terms, truncation ≲ 1e-19), then doubled `s` times. Blocks of one or two coordinates are
-/// almost all of a flexible body's (one per mode), and this avoids the augmented exponential's
-/// allocations, which dominated the set-up.
-fn phi_small<const M: usize>(a: &SMatrix<f64, M, M>) -> [SMatrix<f64, M, M>; 4] {
-    let mut b = *a;
+/// `[e^A, φ1(A), φ2(A), φ3(A)]` of one block: balanced, scaled by `2^{-s}` to norm ≤ ½,
+/// summed as Taylor series `φ_k(X) = Σ_j X^j / (j+k)!` (16 terms, truncation ≲ 1e-19), then
+/// doubled `s` times. For blocks of one or two coordinates (one per mode: almost all of a
+/// flexible body's) `D` is a fixed size and all of it is on the stack; a larger block costs
+/// about `16 + 4s` products of its size, against the augmented exponential's products of
+/// four times its size (Al-Mohy & Higham), whose allocations had dominated the set-up.
+fn phi_scaled_taylor<D: Dim>(a: &OMatrix<f64, D, D>) -> [OMatrix<f64, D, D>; 4]
+where
+    DefaultAllocator: Allocator<D, D> + Allocator<D>,
+{
+    let (rows, cols) = a.shape_generic();
+    let mut b = a.clone();
     let d = balance_parlett_reinsch(&mut b);
-    let norm = b.row_iter().map(|r| r.abs().sum()).fold(0.0, f64::max);
+    // ‖B‖∞, the largest absolute row sum.
+    let norm = b
+        .row_iter()
+        .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
     if !norm.is_finite() {
         // Reported by the caller's finiteness check.
-        return [SMatrix::repeat(f64::NAN); 4];
+        return std::array::from_fn(|_| OMatrix::from_element_generic(rows, cols, f64::NAN));
     }
-    let s = if norm > 0.5 {
+    let doublings = if norm > 0.5 {
         (norm / 0.5).log2().ceil() as i32
     } else {
         0
     };
-    let x = b * 0.5f64.powi(s);
+    let x = b * 0.5f64.powi(doublings);
     const TERMS: usize = 16;
     // 1/(j+k)! for j < TERMS, k ≤ 3.
     let mut inv_fact = [1.0; TERMS + 3];
     for i in 1..inv_fact.len() {
         inv_fact[i] = inv_fact[i - 1] / i as f64;
     }
-    let mut phi = [SMatrix::<f64, M, M>::zeros(); 4];
-    let mut power = SMatrix::<f64, M, M>::identity();
+    let mut phi: [OMatrix<f64, D, D>; 4] =
+        std::array::from_fn(|_| OMatrix::zeros_generic(rows, cols));
+    let mut power = OMatrix::<f64, D, D>::identity_generic(rows, cols);
     for j in 0..TERMS {
         for (k, p) in phi.iter_mut().enumerate() {
-            *p += power * inv_fact[j + k];
+            *p += &power * inv_fact[j + k];
         }
-        power *= x;
+        power = &power * &x;
     }
-    for _ in 0..s {
+    for _ in 0..doublings {
         phi = double(phi);
     }
     for p in &mut phi {
@@ -315,7 +324,7 @@ impl Operators {
             match m {
                 1 => {
                     let l = Matrix1::new(lb[(0, 0)]);
-                    let ops = tableau(l, phi_small(&(l * (0.5 * h))), h);
+                    let ops = tableau(l, phi_scaled_taylor(&(l * (0.5 * h))), h);
                     if ops.iter().any(|op| !op[0].is_finite()) {
                         return Err(not_finite());
                     }
@@ -326,7 +335,7 @@ impl Operators {
                 }
                 2 => {
                     let l = Matrix2::from_fn(|r, c| lb[(r, c)]);
-                    let ops = tableau(l, phi_small(&(l * (0.5 * h))), h);
+                    let ops = tableau(l, phi_scaled_taylor(&(l * (0.5 * h))), h);
                     if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
                         return Err(not_finite());
                     }
@@ -336,10 +345,7 @@ impl Operators {
                     }
                 }
                 _ => {
-                    let half: [DMatrix<f64>; 4] = phi_functions(&(&lb * (0.5 * h)), 3)
-                        .try_into()
-                        .expect("four matrices");
-                    let ops = tableau(lb, half, h);
+                    let ops = tableau(lb.clone(), phi_scaled_taylor(&(&lb * (0.5 * h))), h);
                     if ops.iter().any(|op| op.iter().any(|v| !v.is_finite())) {
                         return Err(not_finite());
                     }
@@ -485,6 +491,33 @@ mod tests {
     use super::*;
     use crate::ode::RhsError;
     use nalgebra::{Vector1, Vector2};
+
+    /// `[e^A, φ1(A), …, φp(A)]` from one exponential of the augmented matrix
+    /// `[[A, I, 0…], [0, 0, I…], …, [0…0]]` of size `(p+1)m` (Al-Mohy & Higham 2011, Thm 2.1).
+    ///
+    /// `A` is balanced first (`B = D⁻¹AD` with powers of two, exact): a modal block
+    /// `h[[0, 1], [−ω², 0]]` has norm `hω²` but spectral radius `hω`, and the scaling and squaring
+    /// of the exponential works on the norm. The φ-functions of `A` are `D φ(B) D⁻¹`.
+    fn phi_functions(a: &DMatrix<f64>, p: usize) -> Vec<DMatrix<f64>> {
+        let m = a.nrows();
+        let mut b = a.clone();
+        let d = balance_parlett_reinsch(&mut b);
+        let mut aug = DMatrix::<f64>::zeros((p + 1) * m, (p + 1) * m);
+        aug.view_mut((0, 0), (m, m)).copy_from(&b);
+        for k in 0..p {
+            for i in 0..m {
+                aug[(k * m + i, (k + 1) * m + i)] = 1.0;
+            }
+        }
+        let ex = aug.exp();
+        (0..=p)
+            .map(|k| {
+                let mut f = ex.view((0, k * m), (m, m)).into_owned();
+                unbalance(&mut f, &d);
+                f
+            })
+            .collect()
+    }
 
     /// `q̈ + ω² q = cos(t)` with `ω = 1e4`: exact solution
     /// `q = A cos ωt + B sin ωt + cos t / (ω² − 1)`.
@@ -652,7 +685,7 @@ mod tests {
     }
 
     #[test]
-    fn small_block_phi_functions_match_the_augmented_exponential() {
+    fn scaled_taylor_phi_functions_match_the_augmented_exponential() {
         let modal = |hw: f64, zeta: f64| Matrix2::new(0.0, hw, -hw, -2.0 * zeta * hw);
         let blocks2 = [
             modal(1e-3, 0.0),
@@ -673,18 +706,41 @@ mod tests {
             }
         };
         for b in blocks2 {
-            let small = phi_small(&b)
+            let small = phi_scaled_taylor(&b)
                 .iter()
                 .map(|m| DMatrix::from_fn(2, 2, |r, c| m[(r, c)]))
                 .collect();
             check(small, DMatrix::from_fn(2, 2, |r, c| b[(r, c)]));
         }
         for v in [0.0, -3.0, 2.5, -700.0, 1e-9] {
-            let small = phi_small(&Matrix1::new(v))
+            let small = phi_scaled_taylor(&Matrix1::new(v))
                 .iter()
                 .map(|m| DMatrix::from_element(1, 1, m[0]))
                 .collect();
             check(small, DMatrix::from_element(1, 1, v));
+        }
+        // Dense blocks: rigid rows coupled to stiff modes (hω up to 110, as in the end-origin
+        // beam at h = 1e-2 s) and a damped, unsymmetric 5×5.
+        let coupled = |h: f64| {
+            let (n, omegas) = (8, [30.0, 190.0, 530.0, 11_000.0]);
+            let mut l = DMatrix::<f64>::zeros(n, n);
+            for (i, w) in omegas.iter().enumerate() {
+                l[(2 * i, 2 * i + 1)] = 1.0;
+                l[(2 * i + 1, 2 * i)] = -w * w;
+                l[(2 * i + 1, 2 * i + 1)] = -1e-3 * w;
+                // Coupling of each mode's rate to the first ("rigid") coordinate pair.
+                if i > 0 {
+                    l[(1, 2 * i)] = 0.3 * w;
+                    l[(2 * i + 1, 0)] = -0.2 * w;
+                }
+            }
+            l * h
+        };
+        let other = DMatrix::from_fn(5, 5, |r, c| {
+            ((r * 7 + c * 3) % 11) as f64 / 11.0 - 0.5 - if r == c { 2.0 } else { 0.0 }
+        });
+        for a in [coupled(1e-2), coupled(1e-3), other * 3.0] {
+            check(phi_scaled_taylor(&a).to_vec(), a);
         }
     }
 
