@@ -543,22 +543,18 @@ fn split_error_under(
     Ok(worst)
 }
 
+/// The split scheme's errors on the toy under `loads` for each step in `hs`.
+fn split_errors(loads: fn() -> LoadSet, hs: &[f64]) -> Vec<f64> {
+    let (y, x) = (Vector2::new(0.1, 0.02), Vector2::new(-0.3, 0.5));
+    hs.iter()
+        .map(|&h| split_error_under(TOY, loads, y, x, h, 2.0).unwrap())
+        .collect()
+}
+
 #[test]
 fn split_trapezoid_converges_at_order_two() {
     let hs = [4e-3, 2e-3, 1e-3];
-    let errs: Vec<f64> = hs
-        .iter()
-        .map(|&h| {
-            split_error(
-                TOY,
-                Vector2::new(0.1, 0.02),
-                Vector2::new(-0.3, 0.5),
-                h,
-                2.0,
-            )
-            .unwrap()
-        })
-        .collect();
+    let errs = split_errors(toy_loads, &hs);
     let slope = (errs[0] / errs[2]).ln() / (hs[0] / hs[2]).ln();
     eprintln!("split trapezoid errors {errs:?}, slope {slope:.3}");
     assert!((slope - 2.0).abs() < 0.2, "slope {slope}");
@@ -580,21 +576,7 @@ fn split_trapezoid_keeps_order_two_across_a_load_step() {
             },
         ])
     }
-    let hs = [1e-3, 5e-4, 2.5e-4];
-    let errs: Vec<f64> = hs
-        .iter()
-        .map(|&h| {
-            split_error_under(
-                TOY,
-                steps,
-                Vector2::new(0.1, 0.02),
-                Vector2::new(-0.3, 0.5),
-                h,
-                2.0,
-            )
-            .unwrap()
-        })
-        .collect();
+    let errs = split_errors(steps, &[1e-3, 5e-4, 2.5e-4]);
     // Each halving divides the error by 4: measured 4.00 and 4.00. With the jumps inside
     // steps the ratios were 3.31 and 5.51 (the O(h) error of each straddled jump depends on
     // where in its step the jump falls).
