@@ -58,6 +58,16 @@ fn state<const N: usize>() -> SVector<f64, N> {
     })
 }
 
+/// Times one right-hand side of `ode` at the bench state.
+fn bench_rhs<const N: usize, S: OdeSystem<N>>(b: Bencher, mut ode: S) {
+    let z = state::<N>();
+    let mut dz = SVector::<f64, N>::zeros();
+    b.bench_local(|| {
+        ode.rhs(0.5, black_box(&z), &mut dz).unwrap();
+        dz
+    });
+}
+
 macro_rules! pair {
     ($name:ident, $model:ty, $nq:literal) => {
         mod $name {
@@ -65,57 +75,42 @@ macro_rules! pair {
 
             #[divan::bench]
             fn full(b: Bencher) {
-                let mut ode = FullOde::<$model, LoadSet, $nq, $nq, { 2 * $nq }>::new(
+                let ode = FullOde::<$model, LoadSet, $nq, $nq, { 2 * $nq }>::new(
                     <$model>::default(),
                     loads(),
                     Some(2),
                 )
                 .unwrap();
-                let z = state::<{ 2 * $nq }>();
-                let mut dz = SVector::<f64, { 2 * $nq }>::zeros();
-                b.bench_local(|| {
-                    ode.rhs(0.5, black_box(&z), &mut dz).unwrap();
-                    dz
-                });
+                bench_rhs(b, ode);
             }
 
             #[divan::bench]
             fn full_dense(b: Bencher) {
-                let mut ode = FullOde::<Dense<$model>, LoadSet, $nq, $nq, { 2 * $nq }>::new(
+                let ode = FullOde::<Dense<$model>, LoadSet, $nq, $nq, { 2 * $nq }>::new(
                     Dense(<$model>::default()),
                     loads(),
                     Some(2),
                 )
                 .unwrap();
-                let z = state::<{ 2 * $nq }>();
-                let mut dz = SVector::<f64, { 2 * $nq }>::zeros();
-                b.bench_local(|| {
-                    ode.rhs(0.5, black_box(&z), &mut dz).unwrap();
-                    dz
-                });
+                bench_rhs(b, ode);
             }
 
             #[divan::bench]
             fn perturbation(b: Bencher) {
-                let mut ode = PerturbationOde::<
-                    $model,
-                    $model,
-                    LoadSet,
-                    3,
-                    3,
-                    $nq,
-                    $nq,
-                    { 6 + 2 * $nq },
-                >::new(
-                    <$model>::default(), <$model>::default(), loads(), Some(2)
-                )
-                .unwrap();
-                let z = state::<{ 6 + 2 * $nq }>();
-                let mut dz = SVector::<f64, { 6 + 2 * $nq }>::zeros();
-                b.bench_local(|| {
-                    ode.rhs(0.5, black_box(&z), &mut dz).unwrap();
-                    dz
-                });
+                let ode = PerturbationOde::<
+                            $model,
+                            $model,
+                            LoadSet,
+                            3,
+                            3,
+                            $nq,
+                            $nq,
+                            { 6 + 2 * $nq },
+                        >::new(
+                            <$model>::default(), <$model>::default(), loads(), Some(2)
+                        )
+                        .unwrap();
+                bench_rhs(b, ode);
             }
         }
     };
