@@ -97,19 +97,10 @@ macro_rules! pair {
 
             #[divan::bench]
             fn perturbation(b: Bencher) {
-                let ode = PerturbationOde::<
-                            $model,
-                            $model,
-                            LoadSet,
-                            3,
-                            3,
-                            $nq,
-                            $nq,
-                            { 6 + 2 * $nq },
-                        >::new(
-                            <$model>::default(), <$model>::default(), loads(), Some(2)
-                        )
-                        .unwrap();
+                type Pert =
+                    PerturbationOde<$model, $model, LoadSet, 3, 3, $nq, $nq, { 6 + 2 * $nq }>;
+                let ode =
+                    Pert::new(Default::default(), Default::default(), loads(), Some(2)).unwrap();
                 bench_rhs(b, ode);
             }
         }
