@@ -5,7 +5,7 @@
 
 use nalgebra::{SMatrix, SVector};
 use quasiflex_bodies::hand::witness::Rng;
-use quasiflex_bodies::{planar_beam, planar_beam_end};
+use quasiflex_bodies::{planar_beam, planar_beam_end, spin_arm_stiff};
 
 macro_rules! jacobian_check {
     ($m:ident) => {{
@@ -110,4 +110,10 @@ fn first_order_blocks_are_jacobians_of_the_full_model_mass_centre() {
 fn first_order_blocks_are_jacobians_of_the_full_model_end_origin() {
     let w = jacobian_check!(planar_beam_end);
     assert!(w < 1e-6);
+}
+
+#[test]
+fn first_order_blocks_are_jacobians_of_the_full_model_with_geometric_stiffening() {
+    let w = jacobian_check!(spin_arm_stiff);
+    assert!(w < 1e-6, "worst {w:e}");
 }

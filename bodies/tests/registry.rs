@@ -1,6 +1,7 @@
 //! The registry is the folder: it names exactly the `.body` files of `bodies/` (each file's
-//! stem), each followed by the mode-count variants its file declares, in that order, and
-//! each entry is what the file declares.
+//! stem), each followed by the mode-count variants its file declares, in that order, each
+//! module directly followed by its geometrically stiffened twin (`_stiff`) when the file
+//! declares `stiffening: geometric;`, and each entry is what the file declares.
 
 use quasiflex_bodies::REGISTRY;
 use quasiflex_codegen::pipeline::{Source, module_name};
@@ -21,17 +22,29 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
         let parsed = Source::read(f).unwrap().parse().unwrap();
         let stem = module_name(f);
         let own = parsed.spec.fields[0].family.modes();
-        want.push((stem.clone(), own, parsed.spec.name.clone()));
+        let stiff = parsed.spec.stiffening.is_some();
+        let mut push = |module: String, k: usize| {
+            want.push((module.clone(), k, parsed.spec.name.clone(), false));
+            if stiff {
+                want.push((format!("{module}_stiff"), k, parsed.spec.name.clone(), true));
+            }
+        };
+        push(stem.clone(), own);
         for &k in &parsed.spec.mode_variants {
-            want.push((format!("{stem}_n{k}"), k, parsed.spec.name.clone()));
+            push(format!("{stem}_n{k}"), k);
         }
     }
-    let got: Vec<(String, usize, String)> = REGISTRY
+    let got: Vec<(String, usize, String, bool)> = REGISTRY
         .bodies()
         .iter()
         .map(|b| {
             let i = b.info();
-            (i.name.to_string(), i.n_modes, i.declared.to_string())
+            (
+                i.name.to_string(),
+                i.n_modes,
+                i.declared.to_string(),
+                i.stiffening,
+            )
         })
         .collect();
     assert_eq!(got, want);

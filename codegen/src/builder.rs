@@ -280,12 +280,26 @@ impl Builder {
                 counts.push(Some(k));
             }
         }
+        let stiffness: &[bool] = if parsed.spec.stiffening.is_some() {
+            &[false, true]
+        } else {
+            &[false]
+        };
         let mut out = Vec::new();
         let mut first = true;
-        for k in counts {
+        for (k, stiff) in counts
+            .into_iter()
+            .flat_map(|k| stiffness.iter().map(move |&s| (k, s)))
+        {
             let t = if first { start } else { Instant::now() };
             first = false;
-            let e = parsed.clone().with_modes(k).integrate()?.derive()?.emit()?;
+            let e = parsed
+                .clone()
+                .with_modes(k)
+                .with_stiffening(stiff)
+                .integrate()?
+                .derive()?
+                .emit()?;
             if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
                 return Err(BuildError::DuplicateModule {
                     module: e.naming.module.clone(),
@@ -312,10 +326,11 @@ fn registry_source(emitted: &[&Emitted]) -> String {
             "\n#[doc = \"The body `{}` generated from `{}`{}.\"]\npub mod {} {{\n    include!(\"{}.rs\");\n}}\n",
             n.type_name,
             n.source.replace('\\', "/"),
-            if n.module != n.base {
-                " with another mode count"
-            } else {
-                ""
+            match (n.module.trim_end_matches("_stiff") != n.base, n.stiffened) {
+                (true, true) => " with another mode count and geometric stiffening",
+                (true, false) => " with another mode count",
+                (false, true) => " with geometric stiffening",
+                (false, false) => "",
             },
             n.module,
             n.module

@@ -485,7 +485,7 @@ pub fn emit_planar(
         )?;
     }
     let mut module = cx.module;
-    crate::glue::emit_planar_glue(&mut module, naming, body, nl)?;
+    crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some())?;
     let code = module.render()?;
     Ok(GeneratedModule {
         code,

@@ -19,7 +19,8 @@ pub const STATIONS: usize = 33;
 /// How the generated module is named in its registry.
 #[derive(Clone, Debug)]
 pub struct Naming {
-    /// Registry (module) name: the file stem, `_n<k>` for a mode-count variant.
+    /// Registry (module) name: the file stem, `_n<k>` for a mode-count variant, `_stiff` for
+    /// the variant with geometric stiffening.
     pub module: String,
     /// Registry name of the declaration (the file stem).
     pub base: String,
@@ -27,6 +28,8 @@ pub struct Naming {
     pub type_name: String,
     /// The `.body` file as the build named it.
     pub source: String,
+    /// Whether the module carries geometric stiffening (THEORY 6.1).
+    pub stiffened: bool,
 }
 
 fn lit(n: usize) -> Literal {
@@ -58,6 +61,7 @@ pub fn emit_planar_glue(
     naming: &Naming,
     body: &BodyIntegrals,
     n_loads: usize,
+    structured_solve: bool,
 ) -> Result<(), EmitError> {
     let n = body.n_modes;
     let nq = 3 + n;
@@ -84,9 +88,21 @@ pub fn emit_planar_glue(
     let length = float_lits("LENGTH", &[gyration_length(body)])?.remove(0);
     let (module_name, base, declared, source) =
         (&naming.module, &naming.base, &body.name, &naming.source);
+    let stiffening = naming.stiffened;
     let rt = quote!(::quasiflex_runtime);
     let sv = quote!(#rt::nalgebra::SVector);
     let sm = quote!(#rt::nalgebra::SMatrix);
+    // Without the structured solve (the rigid-elastic coupling depends on the state, as with
+    // the foreshortening) the driver factors the mass matrix.
+    let accelerations = if structured_solve {
+        quote! {
+            fn accelerations(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, u: &[f64], xdot: &mut #sv<f64, #nq_l>) -> Option<bool> {
+                Some(full_accel(y, x, u, xdot))
+            }
+        }
+    } else {
+        quote! {}
+    };
     module.item(quote! {
         /// Names of the full model's coordinates `y` (CSV columns).
         pub const COORDINATE_NAMES: [&str; #nq_l] = [#(#coords),*];
@@ -115,6 +131,7 @@ pub fn emit_planar_glue(
             stations: &STATIONS,
             mode_shapes: &MODE_SHAPES,
             tip_modes: &PHI_TIP,
+            stiffening: #stiffening,
         };
 
         /// The body in quasi-coordinates `y = (Rx, Ry, θ, q)`, `x = (Vx, Vy, ω, p)`: full,
@@ -151,9 +168,7 @@ pub fn emit_planar_glue(
             fn forcing(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, u: &[f64], f: &mut #sv<f64, #nq_l>) {
                 full_forcing(y, x, u, f);
             }
-            fn accelerations(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, u: &[f64], xdot: &mut #sv<f64, #nq_l>) -> Option<bool> {
-                Some(full_accel(y, x, u, xdot))
-            }
+            #accelerations
             fn energy(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>) -> f64 {
                 kinetic_energy(y, x) + potential_energy(y)
             }

@@ -24,12 +24,14 @@ pub struct Source {
     pub text: String,
 }
 
-/// The declaration, parsed; `modes` is the mode count a variant sets (`None`: as declared).
+/// The declaration, parsed; `modes` is the mode count a variant sets (`None`: as declared),
+/// `stiffened` whether this variant carries geometric stiffening (THEORY 6.1).
 #[derive(Clone, Debug)]
 pub struct Parsed {
     pub source: Source,
     pub spec: BodySpec,
     pub modes: Option<usize>,
+    pub stiffened: bool,
 }
 
 /// With its body integrals (THEORY S1).
@@ -99,6 +101,7 @@ impl Source {
             source: self,
             spec,
             modes: None,
+            stiffened: false,
         })
     }
 }
@@ -111,18 +114,30 @@ impl Parsed {
         self
     }
 
+    /// The variant with geometric stiffening (`true`) or without (the declaration itself). A
+    /// body that does not declare `stiffening: geometric;` is refused at integration.
+    pub fn with_stiffening(mut self, stiffened: bool) -> Self {
+        self.stiffened = stiffened;
+        self
+    }
+
     /// Registry and type names of the module this declaration generates.
     pub fn naming(&self) -> Naming {
         let base = module_name(&self.source.path);
-        let (module, type_name) = match self.modes {
+        let (mut module, mut type_name) = match self.modes {
             Some(k) => (format!("{base}_n{k}"), format!("{}N{k}", self.spec.name)),
             None => (base.clone(), self.spec.name.clone()),
         };
+        if self.stiffened {
+            module.push_str("_stiff");
+            type_name.push_str("Stiff");
+        }
         Naming {
             module,
             base,
             type_name,
             source: self.source.path.display().to_string(),
+            stiffened: self.stiffened,
         }
     }
 
@@ -137,10 +152,23 @@ impl Parsed {
             )
             .into());
         }
-        let integrals = match self.modes {
+        let mut integrals = match self.modes {
             Some(k) => crate::body::integrate_variant(&self.spec, k, &self.source.text)?,
             None => crate::body::integrate(&self.spec, &self.source.text)?,
         };
+        if self.stiffened {
+            let at = self.spec.stiffening.unwrap_or(self.spec.name_span);
+            let refuse = |message: &str| -> BuildError {
+                SourceError::single(&self.source.path, &self.source.text, at, message).into()
+            };
+            if self.spec.stiffening.is_none() {
+                return Err(refuse(
+                    "a stiffened variant was asked for, but the body does not declare \
+                     `stiffening: geometric;`",
+                ));
+            }
+            integrals.foreshortening = Some(integrals.foreshortening().map_err(|m| refuse(&m))?);
+        }
         Ok(Integrated {
             parsed: self,
             integrals,
@@ -200,11 +228,16 @@ impl Derived {
                 fnv1a(text.as_bytes())
             ),
             format!(
-                "Body `{}`: {} elastic modes{}, {} loads.",
+                "Body `{}`: {} elastic modes{}{}, {} loads.",
                 parsed.spec.name,
                 body.n_modes,
                 if parsed.modes.is_some() {
                     " (a mode-count variant)"
+                } else {
+                    ""
+                },
+                if parsed.stiffened {
+                    ", geometric stiffening"
                 } else {
                     ""
                 },
@@ -229,4 +262,14 @@ impl Derived {
 /// `modes` modes).
 pub fn derive(source: Source, modes: Option<usize>) -> Result<Derived, BuildError> {
     source.parse()?.with_modes(modes).integrate()?.derive()
+}
+
+/// [`derive`] for the variant with geometric stiffening.
+pub fn derive_stiffened(source: Source, modes: Option<usize>) -> Result<Derived, BuildError> {
+    source
+        .parse()?
+        .with_modes(modes)
+        .with_stiffening(true)
+        .integrate()?
+        .derive()
 }

@@ -226,6 +226,9 @@ pub struct BodySpec {
     pub mode_variants: Vec<usize>,
     /// Where the `variants` item is (for errors about one variant), when given.
     pub mode_variants_span: Option<SrcSpan>,
+    /// `stiffening: geometric;`: every module is also generated with geometric stiffening
+    /// (THEORY 6.1), as `<module>_stiff`. Where the item is, when given.
+    pub stiffening: Option<SrcSpan>,
 }
 
 impl BodySpec {

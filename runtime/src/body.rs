@@ -54,6 +54,10 @@ pub struct BodyInfo {
     pub mode_shapes: &'static [f64],
     /// Mode values at the line's end: tip deflection `= tip_modes · q`.
     pub tip_modes: &'static [f64],
+    /// Whether the equations carry geometric stiffening (THEORY 6.1): the axial pre-stress of
+    /// the rigid motion stiffens bending. Without it, a spin near the first frequency makes the
+    /// model diverge spuriously.
+    pub stiffening: bool,
 }
 
 impl BodyInfo {

@@ -439,6 +439,7 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
         loads,
         tip: (b - x_o, modes.eval(b).phi),
         modes,
+        foreshortening: None,
     };
     // The named integrals of THEORY (S1), through `moment` so that structural zeros are exact.
     out.m = out.moment(0, &[]).0;

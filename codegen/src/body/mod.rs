@@ -6,6 +6,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod eval;
+mod foreshorten;
 mod integrate;
 mod linalg;
 mod strain;
@@ -14,6 +15,7 @@ mod tests;
 
 use crate::modes::ModeSet;
 use crate::spec::{Axis, Family, ForceDir};
+pub use foreshorten::Foreshortening;
 pub use integrate::{integrate, integrate_variant};
 pub(crate) use linalg::cholesky;
 
@@ -116,6 +118,8 @@ pub struct BodyIntegrals {
     /// The admissible functions as integrated (beam modes mass-normalised), to evaluate at
     /// other stations of the line (line coordinate x, not body X).
     pub modes: ModeSet,
+    /// Geometric stiffening (THEORY 6.1): the foreshortening tables, when generated with it.
+    pub foreshortening: Option<Foreshortening>,
 }
 
 /// Relative size below which an integral that cancels is a structural zero.

@@ -266,6 +266,24 @@ pub(super) fn parse_item(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
         "load" => parse_load(input, cx)?,
         "mass" => parse_point_mass(input, cx)?,
         "variants" => parse_variants(input, cx, key_span)?,
+        "stiffening" => {
+            expect_punct(input, ':', "expected `:` after `stiffening`")?;
+            let v = expect_ident(
+                input,
+                "expected `geometric`, as in `stiffening: geometric;`",
+            )?;
+            if v != "geometric" {
+                return Err(err(
+                    v.span(),
+                    format!("unknown stiffening `{v}`; expected `geometric`"),
+                ));
+            }
+            expect_semi(input, "the stiffening")?;
+            match cx.d.stiffening {
+                Some(first) => cx.duplicate("`stiffening`", key_span, first),
+                None => cx.d.stiffening = Some(key_span),
+            }
+        }
         other => {
             // A misspelt required item is reported as such, not also as missing.
             if let Some(k) = closest(other, ITEM_KEYS.iter().copied()) {

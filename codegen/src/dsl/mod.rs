@@ -18,6 +18,7 @@
 //!          | "load" IDENT ":" "force" "(" DIR ")" "at" IDENT "=" expr ";"
 //!          | "mass" IDENT ":" "point" "(" "mass" "=" expr ")" "at" IDENT "=" expr ";"
 //!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//!          | "stiffening" ":" "geometric" ";"
 //! hubarg  := ("mass" | "inertia") "=" expr
 //! DIR     := "body_x" | "body_y" | "inertial_x" | "inertial_y"
 //! family  := ("free_free_beam" | "clamped_free_beam") "(" "modes" "=" INT ")"   (1..=64)
@@ -44,7 +45,10 @@
 //! the hub's sits at the origin and is fine. `variants: modes = [1, 2, 8];` asks the build for
 //! the same body with each of these mode counts in every field, besides the body itself:
 //! each in 1..=[`MAX_MODES`] and listed once; one equal to the body's own count is the body
-//! itself, which the builder does not generate twice.
+//! itself, which the builder does not generate twice. `stiffening: geometric;` asks for every
+//! module also with the geometric stiffening of THEORY 6.1 (module `<name>_stiff`): the
+//! quadratic foreshortening of the line, so that the axial pre-stress of the rigid motion
+//! stiffens bending in the full and the first-order equations.
 //!
 //! Physical sense (positive lengths and masses, stations on the line, a positive definite
 //! stiffness) is checked by `body::integrate`, which evaluates the expressions.
@@ -92,6 +96,7 @@ const ITEM_KEYS: &[&str] = &[
     "load",
     "mass",
     "variants",
+    "stiffening",
 ];
 
 const FUNCTIONS: &[&str] = &["sin", "cos", "sqrt", "exp", "powi", "dx", "dx2"];

@@ -336,6 +336,7 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
         loads: d.loads.into_iter().map(|(l, _)| l).collect(),
         mode_variants,
         mode_variants_span,
+        stiffening: d.stiffening,
     })
 }
 

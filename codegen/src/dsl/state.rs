@@ -32,6 +32,8 @@ pub(super) struct Draft {
     pub(super) point_masses: Vec<(PointMass, Station)>,
     /// The valid mode counts of `variants: modes = [..]` and the item's span.
     pub(super) variants: Option<(Vec<(usize, SrcSpan)>, SrcSpan)>,
+    /// `stiffening: geometric;`: where it is.
+    pub(super) stiffening: Option<SrcSpan>,
     /// Names whose declaration failed to parse: not reported again as unknown where used.
     pub(super) broken: HashSet<String>,
     /// Item keys seen, parsed or not (a broken required item is not also "missing").

@@ -67,10 +67,82 @@ impl<'b> Consts<'b> {
     }
 }
 
-/// The material-point symbols of the integrand: station `X` and mode values `φ_i`.
+impl Consts<'_> {
+    /// `∫ X^k G_ij dm` as a named constant (`FORE_X<k>[i][j]`).
+    fn fore_moment(&mut self, a: &mut Arena, k: u32, i: usize, j: usize) -> Id {
+        let fore = self
+            .body
+            .foreshortening
+            .as_ref()
+            .expect("foreshortening symbols only exist for a body with its tables");
+        let (v, _) = self.body.fore_moment(fore, k, i, j);
+        self.get(a, &format!("FORE_X{k}"), &[i, j], v)
+    }
+}
+
+/// The material-point symbols of the integrand: station `X`, mode values `φ_i` and, for a body
+/// with geometric stiffening, the foreshortening `G_ij` (`g[i * n + j]`, one symbol for the
+/// pair `i ≤ j`; empty otherwise).
 pub(super) struct PointSyms {
     pub(super) x: Sym,
     pub(super) phi: Vec<Sym>,
+    pub(super) g: Vec<Sym>,
+}
+
+impl PointSyms {
+    /// The distinct foreshortening symbols and their `(i, j)`, `i ≤ j`.
+    fn g_pairs(&self) -> Vec<(Sym, usize, usize)> {
+        let n = self.phi.len();
+        let mut out = Vec::new();
+        if self.g.is_empty() {
+            return out;
+        }
+        for i in 0..n {
+            for j in i..n {
+                out.push((self.g[i * n + j], i, j));
+            }
+        }
+        out
+    }
+}
+
+/// The point's axial displacement `u = −½ Σ G_ij q_i q_j` of the foreshortening (THEORY 6.1),
+/// or `None` for a body without geometric stiffening. `g` are the `G_ij` at the point, `n×n`.
+pub(super) fn foreshortening(a: &mut Arena, g: &[Id], q: &[Id]) -> Option<Id> {
+    if g.is_empty() {
+        return None;
+    }
+    let n = q.len();
+    let mut terms = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n {
+            terms.push(a.mul(&[g[i * n + j], q[i], q[j]]));
+        }
+    }
+    let s = a.add(&terms);
+    Some(a.scaled(-0.5, s))
+}
+
+/// The terms of `e` of total degree ≤ `max` in `vars` (the elastic coordinates and rates):
+/// with the foreshortening the kinetic energy is kept to second order in the deformation, the
+/// order to which the displacement field itself is consistent.
+pub(super) fn truncate_degree(a: &mut Arena, e: Id, vars: &[Sym], max: i32) -> Result<Id, String> {
+    let monos = a.monomials(e, vars)?;
+    let mut terms = Vec::with_capacity(monos.len());
+    for (exps, coef) in monos {
+        if exps.iter().sum::<i32>() > max {
+            continue;
+        }
+        let mut factors = vec![coef];
+        for (&v, &k) in vars.iter().zip(&exps) {
+            if k != 0 {
+                let s = a.sym(v);
+                factors.push(a.pow(s, k));
+            }
+        }
+        terms.push(a.mul(&factors));
+    }
+    Ok(a.add(&terms))
 }
 
 /// `∫ f dm` for an integrand polynomial in the point symbols.
@@ -82,6 +154,9 @@ pub(super) fn integrate(
 ) -> Result<Id, String> {
     let mut vars = vec![pts.x];
     vars.extend_from_slice(&pts.phi);
+    let pairs = pts.g_pairs();
+    vars.extend(pairs.iter().map(|p| p.0));
+    let n = pts.phi.len();
     let monos = a.monomials(f, &vars)?;
     let mut terms = Vec::with_capacity(monos.len());
     for (exps, coef) in monos {
@@ -90,12 +165,27 @@ pub(super) fn integrate(
         }
         let k = exps[0] as u32;
         let mut modes = Vec::new();
-        for (i, &e) in exps[1..].iter().enumerate() {
+        for (i, &e) in exps[1..1 + n].iter().enumerate() {
             for _ in 0..e {
                 modes.push(i);
             }
         }
-        let m = c.moment(a, k, &modes);
+        let g: Vec<(usize, usize)> = exps[1 + n..]
+            .iter()
+            .zip(&pairs)
+            .flat_map(|(&e, &(_, i, j))| std::iter::repeat_n((i, j), e as usize))
+            .collect();
+        let m = match (g.as_slice(), modes.is_empty()) {
+            ([], _) => c.moment(a, k, &modes),
+            ([(i, j)], true) => c.fore_moment(a, k, *i, *j),
+            _ => {
+                return Err(
+                    "an integrand beyond second order in the foreshortening (a product of G with \
+                     mode values or with itself) is not tabulated"
+                        .into(),
+                );
+            }
+        };
         terms.push(a.mul2(m, coef));
     }
     Ok(a.add(&terms))
@@ -107,6 +197,23 @@ pub(super) fn station_modes(a: &mut Arena, c: &mut Consts, name: &str, phi: &[f6
     phi.iter()
         .enumerate()
         .map(|(i, &v)| c.get(a, &table, &[i], v))
+        .collect()
+}
+
+/// The foreshortening `G_ij` at a load's station as named constants (`FORE_AT_<LOAD>`), `n×n`;
+/// empty without geometric stiffening.
+pub(super) fn station_fore(a: &mut Arena, c: &mut Consts, name: &str, k: usize) -> Vec<Id> {
+    let Some(fore) = c.body.foreshortening.as_ref() else {
+        return Vec::new();
+    };
+    let g = fore.loads[k].clone();
+    let n = c.body.n_modes;
+    let table = format!("FORE_AT_{}", name.to_uppercase());
+    (0..n * n)
+        .map(|ij| {
+            let (i, j) = (ij / n, ij % n);
+            c.get(a, &table, &[i.min(j), i.max(j)], g[ij])
+        })
         .collect()
 }
 

@@ -25,9 +25,22 @@ pub fn derive_planar(
         list: Vec::new(),
         by_key: BTreeMap::new(),
     };
+    let g = match body.foreshortening {
+        Some(_) => {
+            let mut g = Vec::with_capacity(n * n);
+            for i in 0..n {
+                for j in 0..n {
+                    g.push(a.symbol(&format!("g_{}_{}", i.min(j), i.max(j))));
+                }
+            }
+            g
+        }
+        None => Vec::new(),
+    };
     let pts = PointSyms {
         x: a.symbol("X"),
         phi: (0..n).map(|i| a.symbol(&format!("phi_{i}"))).collect(),
+        g,
     };
     let xp = a.sym(pts.x);
     let phis = ids(&mut a, &pts.phi);
@@ -39,7 +52,7 @@ pub fn derive_planar(
         .collect();
 
     let quasi_eqs = quasi_form(&mut a, &mut c, &pts, body, &load_syms, xp, &phis)?;
-    let inertial_eqs = inertial_form(&mut a, &mut c, &pts, body, &load_syms, xp, &quasi_eqs)?;
+    let inertial_eqs = inertial_form(&mut a, &mut c, &pts, body, &load_syms, &quasi_eqs)?;
     let (t_quasi, potential) = (quasi_eqs.t, quasi_eqs.potential);
     let quasi = build_form(
         &mut a,
@@ -58,7 +71,7 @@ pub fn derive_planar(
 
     // ---------------- energies in ε and momenta
     let energies = expand_energies(&mut a, &quasi, t_quasi, potential);
-    let momentum = momentum(&mut a, &mut c, &pts, xp, &quasi_eqs)?;
+    let momentum = momentum(&mut a, &mut c, &pts, &quasi_eqs)?;
 
     // What is emitted is factored (grouped sums, fewer multiplications); the residual rows
     // stay expanded, one monomial per term, for `expand` and the checks.

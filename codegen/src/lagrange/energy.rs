@@ -1,7 +1,7 @@
 //! The energies expanded in ε (THEORY 4.2) and the momenta, the quantities the run-time
 //! monitors check.
 
-use super::consts::{Consts, PointSyms, integrate};
+use super::consts::{Consts, PointSyms, integrate, truncate_degree};
 use super::quasi::Quasi;
 use super::{Energies, Form};
 use crate::expr::{Arena, Id};
@@ -43,12 +43,11 @@ pub(super) fn expand_energies(a: &mut Arena, form: &Form, t: Id, v: Id) -> Energ
 }
 
 /// Linear momentum (inertial components) and angular momentum about the inertial origin of
-/// the body in the quasi form's state, for the point symbols `pts` (station `xp`).
+/// the body in the quasi form's state, for the point symbols `pts`.
 pub(super) fn momentum(
     a: &mut Arena,
     c: &mut Consts,
     pts: &PointSyms,
-    xp: Id,
     quasi: &Quasi,
 ) -> Result<[Id; 3], String> {
     let [vpx, vpy] = quasi.vp;
@@ -63,10 +62,16 @@ pub(super) fn momentum(
     let spx = a.mul2(s_th, pbx);
     let cpy = a.mul2(c_th, pby);
     let piy = a.add2(spx, cpy);
+    // With the foreshortening, s = (X + u, w) and H is ∂T/∂ω of the kinetic energy kept to
+    // second order in the deformation, so s × v is kept to that order too.
     let s_cross_v = {
-        let t1 = a.mul2(xp, vpy);
+        let t1 = a.mul2(quasi.sx, vpy);
         let t2 = a.mul2(w, vpx);
         let d = a.sub(t1, t2);
+        let d = match &quasi.second_order_in {
+            Some(vars) => truncate_degree(a, d, vars, 2)?,
+            None => d,
+        };
         integrate(a, c, pts, d)?
     };
     let r_cross_p = {

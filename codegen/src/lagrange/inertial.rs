@@ -2,7 +2,10 @@
 //! inertial position of a material point, its velocity by time differentiation, the kinetic
 //! energy, the generalised forces of the loads by virtual work, and the Lagrange rows.
 
-use super::consts::{Consts, PointSyms, couple_modal_load, integrate, station_modes};
+use super::consts::{
+    Consts, PointSyms, couple_modal_load, foreshortening, integrate, station_fore, station_modes,
+    truncate_degree,
+};
 use super::quasi::Quasi;
 use super::{StateSyms, add_into, dot, ids, names, syms};
 use crate::body::{BodyIntegrals, LoadPointKind};
@@ -29,7 +32,6 @@ pub(super) fn inertial_form(
     pts: &PointSyms,
     body: &BodyIntegrals,
     load_syms: &[Sym],
-    xp: Id,
     quasi: &Quasi,
 ) -> Result<Inertial, String> {
     let n = body.n_modes;
@@ -42,7 +44,8 @@ pub(super) fn inertial_form(
     let gdot = ids(a, &gx);
     let ry_ = y[1];
     let rx_ = y[0];
-    // R_P = R + C (X, w): inertial components.
+    // R_P = R + C (X, w): inertial components (X + u with the foreshortening u).
+    let xp = quasi.sx;
     let cx = a.mul2(c_th, xp);
     let sw = a.mul2(s_th, w);
     let sx = a.mul2(s_th, xp);
@@ -59,6 +62,14 @@ pub(super) fn inertial_form(
         let s = a.add2(a2, b2);
         let half = a.scaled(0.5, s);
         let half = a.reduce_sin_squares(half);
+        let half = match &quasi.second_order_in {
+            Some(_) => {
+                let mut vars = gy[3..].to_vec();
+                vars.extend_from_slice(&gx[3..]);
+                truncate_degree(a, half, &vars, 2)?
+            }
+            None => half,
+        };
         integrate(a, c, pts, half)?
     };
     // Generalised forces: Q_k = f_I · ∂R_P/∂g_k (virtual work).
@@ -76,6 +87,11 @@ pub(super) fn inertial_form(
             } => {
                 let phi_p = station_modes(a, c, &lp.name, phi);
                 let xs_c = a.num(*xs);
+                let g_pt = station_fore(a, c, &lp.name, k);
+                let xs_c = match foreshortening(a, &g_pt, q) {
+                    Some(u) => a.add2(xs_c, u),
+                    None => xs_c,
+                };
                 let wpt = dot(a, &phi_p, q);
                 let cxp = a.mul2(c_th, xs_c);
                 let swp = a.mul2(s_th, wpt);

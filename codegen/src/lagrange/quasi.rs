@@ -3,7 +3,10 @@
 //! forces of the loads by virtual power, the hybrid Lagrange rows in `(Vx, Vy, ω, p)` and the
 //! kinematics `ẏ(y, x)`.
 
-use super::consts::{Consts, PointSyms, couple_modal_load, integrate, station_modes};
+use super::consts::{
+    Consts, PointSyms, couple_modal_load, foreshortening, integrate, station_fore, station_modes,
+    truncate_degree,
+};
 use super::{StateSyms, add_into, dot, ids, names, syms};
 use crate::body::{BodyIntegrals, LoadPointKind};
 use crate::expr::{Arena, Id, Sym};
@@ -27,6 +30,11 @@ pub(super) struct Quasi {
     pub(super) w: Id,
     /// The material point's velocity, body components.
     pub(super) vp: [Id; 2],
+    /// The material point's body x coordinate: `X`, or `X + u` with the foreshortening `u`.
+    pub(super) sx: Id,
+    /// With geometric stiffening, the elastic symbols (`q`, `p`) in which integrands are kept
+    /// to second order; `None` without it (nothing is truncated).
+    pub(super) second_order_in: Option<Vec<Sym>>,
     /// `sin θ`, `cos θ`.
     pub(super) sin_cos: (Id, Id),
 }
@@ -52,16 +60,41 @@ pub(super) fn quasi_form(
     let (vx, vy, omega, p) = (x[0], x[1], x[2], &x[3..]);
     let w = dot(a, phis, q);
     let wp = dot(a, phis, p);
-    // v_P = V + ω × s + Φ p with s = (X, w): body components (THEORY K4).
+    let q_rates: Vec<(Sym, Id)> = (0..n).map(|i| (qy[3 + i], p[i])).collect();
+    let second_order_in = body.foreshortening.as_ref().map(|_| {
+        let mut v = qy[3..].to_vec();
+        v.extend_from_slice(&qx[3..]);
+        v
+    });
+    // With geometric stiffening the point also moves back along the line by the
+    // foreshortening u (THEORY 6.1): s = (X + u, w), and ṡ gains u̇ along x.
+    let gs = ids(a, &pts.g);
+    let u_axial = foreshortening(a, &gs, q);
+    let sx = match u_axial {
+        Some(u) => a.add2(xp, u),
+        None => xp,
+    };
+    // v_P = V + ω × s + ṡ with s = (X, w), ṡ = Φ p: body components (THEORY K4).
     let ow = a.mul2(omega, w);
     let vpx = a.sub(vx, ow);
-    let ox = a.mul2(omega, xp);
+    let vpx = match u_axial {
+        Some(u) => {
+            let ud = a.time_derivative(u, &q_rates);
+            a.add2(vpx, ud)
+        }
+        None => vpx,
+    };
+    let ox = a.mul2(omega, sx);
     let vpy = a.add(&[vy, ox, wp]);
     let t_quasi = {
         let sx = a.pow(vpx, 2);
         let sy = a.pow(vpy, 2);
         let s = a.add2(sx, sy);
         let half = a.scaled(0.5, s);
+        let half = match &second_order_in {
+            Some(vars) => truncate_degree(a, half, vars, 2)?,
+            None => half,
+        };
         integrate(a, c, pts, half)?
     };
     // Strain energy ½ qᵀ K q (K from the declared strain energy, by quadrature).
@@ -107,6 +140,15 @@ pub(super) fn quasi_form(
                 let pp_pt = dot(a, &phi_p, p);
                 let owp = a.mul2(omega, wp_pt);
                 let vx_pt = a.sub(vx, owp);
+                // The foreshortening moves the load's point too (its work on u is K_G^ext).
+                let g_pt = station_fore(a, c, &lp.name, k);
+                let (vx_pt, xs_c) = match foreshortening(a, &g_pt, q) {
+                    Some(u) => {
+                        let ud = a.time_derivative(u, &q_rates);
+                        (a.add2(vx_pt, ud), a.add2(xs_c, u))
+                    }
+                    None => (vx_pt, xs_c),
+                };
                 let oxp = a.mul2(omega, xs_c);
                 let vy_pt = a.add(&[vy, oxp, pp_pt]);
                 let (fbx, fby) = match dir {
@@ -200,6 +242,8 @@ pub(super) fn quasi_form(
         potential,
         w,
         vp: [vpx, vpy],
+        sx,
+        second_order_in,
         sin_cos: (s_th, c_th),
     })
 }
