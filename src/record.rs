@@ -3,13 +3,17 @@
 //! the CSV of `run` and the charts of `--plot`.
 
 use anyhow::anyhow;
-use quasiflex_runtime::{Body, ConservationMonitor, Momentum};
+use quasiflex_runtime::{Body, ConservationMonitor, Momentum, Observation};
 
 /// Receives the motion at each output time, always in the full model's coordinates.
 pub trait Sink {
-    /// Called once per output time with the body and its state `(y, x)`.
-    fn record(&mut self, body: &dyn Body, t: f64, y: &[f64], x: &[f64]) -> anyhow::Result<()>;
+    /// Called once per output time with the body and the observation (state `(y, x)`, and the
+    /// drive's reactions when rigid motion is prescribed).
+    fn record(&mut self, body: &dyn Body, o: &Observation<'_>) -> anyhow::Result<()>;
 }
+
+/// CSV names of the drive's generalised reactions, per rigid quasi-velocity (planar).
+const REACTION_NAMES: [&str; 3] = ["drive_Fx", "drive_Fy", "drive_torque"];
 
 /// Keeps every output row (full-model coordinates, tip, energy, changes since `t = 0`).
 #[derive(Default)]
@@ -22,6 +26,9 @@ pub struct Recorder {
     initial: Option<(f64, Momentum)>,
     max_tip: f64,
     max_change: [f64; 3],
+    /// Work done by the drive so far (trapezoidal rule over output times) and the last
+    /// `(t, power)`.
+    drive: Option<(f64, f64, f64)>,
 }
 
 /// Largest `|a − b|` over three components.
@@ -31,7 +38,8 @@ fn change3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
 }
 
 impl Sink for Recorder {
-    fn record(&mut self, body: &dyn Body, t: f64, y: &[f64], x: &[f64]) -> anyhow::Result<()> {
+    fn record(&mut self, body: &dyn Body, o: &Observation<'_>) -> anyhow::Result<()> {
+        let (t, y, x) = (o.t, o.y, o.x);
         let info = body.info();
         if self.header.is_empty() {
             let mut header = vec!["t".to_string()];
@@ -47,6 +55,10 @@ impl Sink for Recorder {
                 ]
                 .map(String::from),
             );
+            if o.reactions.is_some() {
+                header.extend(REACTION_NAMES.map(String::from));
+                header.push("drive_work".into());
+            }
             self.header = header;
         }
         let e = body.state_energy(y, x);
@@ -66,11 +78,23 @@ impl Sink for Recorder {
         }
         let tip = info.tip_deflection(y);
         self.max_tip = self.max_tip.max(tip.abs());
-        let row = std::iter::once(t)
+        let mut row: Vec<f64> = std::iter::once(t)
             .chain(y.iter().copied())
             .chain(x.iter().copied())
             .chain([tip, e, drift.energy, drift.linear, drift.angular])
             .collect();
+        if let Some(r) = o.reactions {
+            // The drive's power is its reactions times the prescribed velocities; its work
+            // balances the change of energy (what a test of the prescribed run checks).
+            let power: f64 = r.iter().zip(x).map(|(f, v)| f * v).sum();
+            let work = match self.drive {
+                Some((w, t0, p0)) => w + 0.5 * (t - t0) * (power + p0),
+                None => 0.0,
+            };
+            self.drive = Some((work, t, power));
+            row.extend(r.iter().copied());
+            row.push(work);
+        }
         self.rows.push(row);
         Ok(())
     }

@@ -39,7 +39,22 @@ pub fn load_scene(
     let path = file.display().to_string();
     let text = fs::read_to_string(file).with_context(|| format!("reading scene {path}"))?;
     let scene = Scene::from_toml_str(&text, &path)?;
-    let body = registry.get(&scene.body).ok_or_else(|| {
+    if scene.stiffening
+        && registry.get(&scene.body).is_some()
+        && registry.get(&scene.module()).is_none()
+    {
+        return Err(scene
+            .error_at(
+                &path,
+                "stiffening",
+                format!(
+                    "the body `{}` has no variant with geometric stiffening: declare `stiffening: geometric;` in its .body file",
+                    scene.body
+                ),
+            )
+            .into());
+    }
+    let body = registry.get(&scene.module()).ok_or_else(|| {
         let names: Vec<&str> = registry.names().collect();
         let hint = did_you_mean(&scene.body, &names)
             .map_or(String::new(), |n| format!("did you mean `{n}`? "));
@@ -154,7 +169,7 @@ pub fn simulate<S: Sink>(
         if let Some(v) = &o.validity {
             validity.observe(o.t, v);
         }
-        match sink.record(body, o.t, o.y, o.x) {
+        match sink.record(body, o) {
             Ok(()) => ControlFlow::Continue(()),
             Err(e) => {
                 failure = Some(e);
@@ -169,6 +184,7 @@ pub fn simulate<S: Sink>(
         y: &y,
         x: &x,
         t_out: &t_out,
+        prescribed: scene.prescribed,
     };
     let outcome = body
         .simulate(run, &mut observer)

@@ -40,7 +40,10 @@ fn all_finite<const N: usize>(v: &SVector<f64, N>) -> bool {
         .fold(true, |ok, x| ok & (x.abs() <= f64::MAX))
 }
 
-fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Result<(), RhsError> {
+pub(crate) fn check_finite<const N: usize>(
+    v: &SVector<f64, N>,
+    what: &'static str,
+) -> Result<(), RhsError> {
     if all_finite(v) {
         Ok(())
     } else {
@@ -48,7 +51,10 @@ fn check_finite<const N: usize>(v: &SVector<f64, N>, what: &'static str) -> Resu
     }
 }
 
-fn check_loads<L: Loads>(loads: &L, expected: Option<usize>) -> Result<Vec<f64>, DriverError> {
+pub(crate) fn check_loads<L: Loads>(
+    loads: &L,
+    expected: Option<usize>,
+) -> Result<Vec<f64>, DriverError> {
     if let Some(expected) = expected
         && loads.len() != expected
     {

@@ -28,6 +28,7 @@ pub mod loads;
 pub mod model;
 pub mod monitor;
 pub mod ode;
+pub mod prescribed;
 pub mod scene;
 pub mod simulate;
 pub mod split;

@@ -37,6 +37,7 @@ use crate::exponential::ExpRk4;
 use crate::loads::{LoadProfile, LoadSet, num};
 use crate::monitor::ValidityThresholds;
 use crate::ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, Rk4};
+use crate::prescribed::{AngleLaw, Prescription};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -192,6 +193,14 @@ pub struct Scene {
     /// Validity thresholds for the perturbation model (defaults of [`ValidityThresholds`]).
     #[serde(default)]
     pub validity: ValidityThresholds,
+    /// Run the body's variant with geometric stiffening (THEORY 6.1; module `<body>_stiff`,
+    /// generated when the `.body` declares `stiffening: geometric;`).
+    #[serde(default)]
+    pub stiffening: bool,
+    /// Rigid coordinates that follow a law of time (THEORY 3.5), e.g.
+    /// `theta = { law = "spin_up", rate = 6.0, ramp = 15.0 }`, `r = "fixed"`.
+    #[serde(default)]
+    pub prescribed: Prescription,
     /// Where each key sits in the source text, so that [`Scene::validate`] (which runs after
     /// parsing, once the body is known) can still point at `line:col`. Empty unless the scene
     /// came from [`Scene::from_toml_str`].
@@ -899,6 +908,26 @@ impl Scene {
             self.check_load(path, name, profile)?;
         }
         let v = &self.validity;
+        match self.prescribed.theta {
+            Some(AngleLaw::Spin { rate }) => {
+                if !rate.is_finite() {
+                    bad(
+                        "prescribed.theta.rate",
+                        format!("must be a finite number, got {}", num(rate)),
+                    )?;
+                }
+            }
+            Some(AngleLaw::SpinUp { rate, ramp }) => {
+                if !rate.is_finite() {
+                    bad(
+                        "prescribed.theta.rate",
+                        format!("must be a finite number, got {}", num(rate)),
+                    )?;
+                }
+                positive("prescribed.theta.ramp", ramp, "the spin-up time in s")?;
+            }
+            Some(AngleLaw::Fixed) | None => {}
+        }
         for (key, x) in [
             ("validity.rate_ratio", v.rate_ratio),
             ("validity.omega_ref", v.omega_ref),
@@ -1000,6 +1029,16 @@ impl Scene {
             ));
         }
         Ok(())
+    }
+
+    /// The registry name of the module the scene runs: `body`, or `<body>_stiff` with
+    /// stiffening.
+    pub fn module(&self) -> String {
+        if self.stiffening {
+            format!("{}_stiff", self.body)
+        } else {
+            self.body.clone()
+        }
     }
 
     /// Check the scene against a body with `n_modes` elastic coordinates and the given load

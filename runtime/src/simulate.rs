@@ -11,6 +11,7 @@ use crate::model::{
     FirstOrderModel, FullModel, PerturbationParts, Reconstruct, ValiditySample, ZeroOrderModel,
 };
 use crate::ode::{IntegrateError, Integrator, Outcome, Stats};
+use crate::prescribed::{PrescribedFullOde, PrescribedPerturbationOde, Prescription};
 use crate::scene::{IntegratorSpec, ModelKind};
 use crate::split::SplitTrapezoid;
 use nalgebra::SVector;
@@ -45,6 +46,9 @@ pub struct Run<'a> {
     pub x: &'a [f64],
     /// Output times.
     pub t_out: &'a [f64],
+    /// Rigid coordinates that follow a law of time instead of their equations (THEORY 3.5;
+    /// [`crate::prescribed`]). Inactive by default.
+    pub prescribed: Prescription,
 }
 
 /// The motion at one output time, in the full model's coordinates.
@@ -58,6 +62,10 @@ pub struct Observation<'a> {
     pub x: &'a [f64],
     /// The first-order motion's size measures (perturbation model only; THEORY 6.2).
     pub validity: Option<ValiditySample>,
+    /// With prescribed rigid motion: the generalised reactions the drive supplies, one per
+    /// rigid quasi-velocity (planar: body force `Fx`, `Fy`, N, and torque about z at the
+    /// origin, N m), zero where the motion is free.
+    pub reactions: Option<&'a [f64]>,
 }
 
 /// Receives every output time; `Break` stops the run there.
@@ -102,6 +110,16 @@ pub enum SimulateError {
     /// The scheme does not apply to the model.
     #[error("the split scheme applies to the perturbation model only, not the {0:?} model")]
     SchemeNotForModel(ModelKind),
+    /// Prescribed motion is run by the full and the perturbation models.
+    #[error(
+        "prescribed rigid motion is run by the full and the perturbation models, not the {0:?} model (or the split scheme)"
+    )]
+    PrescribedNotForModel(ModelKind),
+    /// A masked mass matrix of the prescribed-motion model is singular.
+    #[error(
+        "with the prescribed coordinates removed, the rigid or first-order mass matrix is singular"
+    )]
+    PrescribedSingular,
 }
 
 fn full_state<const NY: usize, const NX: usize>(
@@ -167,6 +185,7 @@ fn observe_total<
         y: y.as_slice(),
         x: x.as_slice(),
         validity,
+        reactions: None,
     })
 }
 
@@ -194,9 +213,12 @@ pub fn full<M, const NY: usize, const NX: usize, const N: usize>(
     observer: &mut Observer<'_>,
 ) -> Result<RunOutcome, SimulateError>
 where
-    M: FullModel<NY, NX>,
+    M: FullModel<NY, NX> + Copy,
 {
     let spec = spec(&run)?;
+    if run.prescribed.is_active() {
+        return prescribed_full::<M, NY, NX, N>(model, n_loads, spec, run, observer);
+    }
     let (y, x) = full_state::<NY, NX>(run.y, run.x)?;
     let mut ode = FullOde::<M, LoadSet, NY, NX, N>::new(model, run.loads, Some(n_loads))?;
     let z0 = FullOde::<M, LoadSet, NY, NX, N>::state(&y, &x);
@@ -207,6 +229,7 @@ where
             y,
             x,
             validity: None,
+            reactions: None,
         })
     })?;
     Ok(outcome(o, Vec::new()))
@@ -233,6 +256,9 @@ where
     B: ZeroOrderModel<NY0, NX0> + Reconstruct<NY0, NX0, NY1, NX1, NY, NX> + Copy,
 {
     let spec = spec(&run)?;
+    if run.prescribed.is_active() {
+        return Err(SimulateError::PrescribedNotForModel(ModelKind::Rigid));
+    }
     let (y0, x0, y1, x1) = split_initial::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &run)?;
     let mut warnings = Vec::new();
     if y1.iter().chain(x1.iter()).any(|v| *v != 0.0) {
@@ -272,6 +298,16 @@ where
         + Reconstruct<NY0, NX0, NY1, NX1, NY, NX>
         + Copy,
 {
+    if run.prescribed.is_active() {
+        let Scheme::Spec(spec) = run.scheme else {
+            return Err(SimulateError::PrescribedNotForModel(
+                ModelKind::Perturbation,
+            ));
+        };
+        return prescribed_perturbation::<B, NY0, NX0, NY1, NX1, NY, NX, N>(
+            body, n_loads, spec, run, observer,
+        );
+    }
     type P<B, const A: usize, const C: usize, const D: usize, const E: usize, const F: usize> =
         PerturbationOde<B, B, LoadSet, A, C, D, E, F>;
     let (y0, x0, y1, x1) = split_initial::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &run)?;
@@ -289,4 +325,128 @@ where
         }
     };
     Ok(outcome(o, Vec::new()))
+}
+
+/// The initial full state with the prescribed rigid entries set to the law at `t = 0`, the
+/// rigid coordinates the laws start from, and what the law overrode.
+fn prescribed_initial(run: &Run<'_>) -> (Vec<f64>, Vec<f64>, [f64; 3], Vec<String>) {
+    let (mut y, mut x) = (run.y.to_vec(), run.x.to_vec());
+    let r0 = [y[0], y[1], y[2]];
+    let warnings = run.prescribed.apply_initial(&mut y, &mut x);
+    (y, x, r0, warnings)
+}
+
+/// The full model with prescribed rigid motion ([`crate::prescribed`]).
+fn prescribed_full<M, const NY: usize, const NX: usize, const N: usize>(
+    model: M,
+    n_loads: usize,
+    spec: IntegratorSpec,
+    run: Run<'_>,
+    observer: &mut Observer<'_>,
+) -> Result<RunOutcome, SimulateError>
+where
+    M: FullModel<NY, NX> + Copy,
+{
+    full_state::<NY, NX>(run.y, run.x)?;
+    crate::driver::check_loads(&run.loads, Some(n_loads))?;
+    let (y, x, r0, warnings) = prescribed_initial(&run);
+    let (y, x) = full_state::<NY, NX>(&y, &x)?;
+    type P<M, const A: usize, const B: usize, const C: usize> =
+        PrescribedFullOde<M, LoadSet, A, B, C>;
+    let mut ode = P::<M, NY, NX, N>::new(model, run.loads.clone(), run.prescribed, r0);
+    // The observer reports the law's values and the reactions, from its own copy of the model
+    // (the integrator holds the first).
+    let mut probe = P::<M, NY, NX, N>::new(model, run.loads, run.prescribed, r0);
+    let z0 = FullOde::<M, LoadSet, NY, NX, N>::state(&y, &x);
+    let mut failure = None;
+    let o = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
+        match probe.observed(t, z) {
+            Ok((y, x, r)) => observer(&Observation {
+                t,
+                y: y.as_slice(),
+                x: x.as_slice(),
+                validity: None,
+                reactions: Some(&r),
+            }),
+            Err(e) => {
+                failure = Some(IntegrateError::from_rhs(e, t));
+                ControlFlow::Break(())
+            }
+        }
+    })?;
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    Ok(outcome(o, warnings))
+}
+
+/// The perturbation model with prescribed rigid motion ([`crate::prescribed`]).
+#[allow(clippy::type_complexity)]
+fn prescribed_perturbation<
+    B,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const NY: usize,
+    const NX: usize,
+    const N: usize,
+>(
+    body: B,
+    n_loads: usize,
+    spec: IntegratorSpec,
+    run: Run<'_>,
+    observer: &mut Observer<'_>,
+) -> Result<RunOutcome, SimulateError>
+where
+    B: ZeroOrderModel<NY0, NX0>
+        + FirstOrderModel<NY0, NX0, NY1, NX1>
+        + Reconstruct<NY0, NX0, NY1, NX1, NY, NX>
+        + Copy,
+{
+    full_state::<NY, NX>(run.y, run.x)?;
+    crate::driver::check_loads(&run.loads, Some(n_loads))?;
+    let (y, x, r0, warnings) = prescribed_initial(&run);
+    let (y, x) = full_state::<NY, NX>(&y, &x)?;
+    let parts = {
+        let (mut y0, mut x0) = (SVector::zeros(), SVector::zeros());
+        let (mut y1, mut x1) = (SVector::zeros(), SVector::zeros());
+        body.split(&y, &x, &mut y0, &mut x0, &mut y1, &mut x1);
+        (y0, x0, y1, x1)
+    };
+    type P<B, const A: usize, const C: usize, const D: usize, const E: usize, const F: usize> =
+        PrescribedPerturbationOde<B, LoadSet, A, C, D, E, F>;
+    let build = |loads: LoadSet| {
+        P::<B, NY0, NX0, NY1, NX1, N>::new(body, loads, run.prescribed, r0)
+            .ok_or(SimulateError::PrescribedSingular)
+    };
+    let mut ode = build(run.loads.clone())?;
+    let mut probe = build(run.loads.clone())?;
+    let z0 = P::<B, NY0, NX0, NY1, NX1, N>::state(&parts);
+    let mut failure = None;
+    let o = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
+        match probe.eval(t, z) {
+            Ok(e) => {
+                let (y0, x0, y1, x1) = &e.state;
+                let validity = body.validity(y0, x0, y1, x1);
+                let (mut y, mut x) = (SVector::<f64, NY>::zeros(), SVector::<f64, NX>::zeros());
+                body.reconstruct(y0, x0, y1, x1, &mut y, &mut x);
+                observer(&Observation {
+                    t,
+                    y: y.as_slice(),
+                    x: x.as_slice(),
+                    validity: Some(validity),
+                    reactions: Some(&e.reactions),
+                })
+            }
+            Err(e) => {
+                failure = Some(IntegrateError::from_rhs(e, t));
+                ControlFlow::Break(())
+            }
+        }
+    })?;
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    Ok(outcome(o, warnings))
 }

@@ -4,7 +4,7 @@ use super::cases::Case;
 use crate::record::Sink;
 use crate::run::simulate;
 use anyhow::Context;
-use quasiflex_runtime::{Body, IntegratorSpec, ModelKind, Scene, Scheme};
+use quasiflex_runtime::{Body, IntegratorSpec, ModelKind, Observation, Scene, Scheme};
 use std::time::Instant;
 
 /// Records only what the errors need: θ and the tip deflection at each output time.
@@ -15,7 +15,8 @@ pub struct Trace {
 }
 
 impl Sink for Trace {
-    fn record(&mut self, body: &dyn Body, _t: f64, y: &[f64], _x: &[f64]) -> anyhow::Result<()> {
+    fn record(&mut self, body: &dyn Body, o: &Observation<'_>) -> anyhow::Result<()> {
+        let y = o.y;
         self.theta.push(body.attitude(y));
         self.tip.push(body.info().tip_deflection(y));
         Ok(())
