@@ -26,6 +26,8 @@ pub struct Recorder {
     initial: Option<(f64, Momentum)>,
     max_tip: f64,
     max_change: [f64; 3],
+    tip_past_tenth: Option<f64>,
+    last_energy_change: f64,
     /// Work done by the drive so far (trapezoidal rule over output times) and the last
     /// `(t, power)`.
     drive: Option<(f64, f64, f64)>,
@@ -78,6 +80,10 @@ impl Sink for Recorder {
         }
         let tip = info.tip_deflection(y);
         self.max_tip = self.max_tip.max(tip.abs());
+        if self.tip_past_tenth.is_none() && tip.abs() > 0.1 * info.length {
+            self.tip_past_tenth = Some(t);
+        }
+        self.last_energy_change = e - e0;
         let mut row: Vec<f64> = std::iter::once(t)
             .chain(y.iter().copied())
             .chain(x.iter().copied())
@@ -113,6 +119,10 @@ pub struct Summary {
     pub max_drift: [f64; 3],
     /// Largest absolute change of energy (J), linear (N s) and angular momentum (N m s).
     pub max_change: [f64; 3],
+    /// With prescribed motion: the drive's work (J) and the energy change at the end (J).
+    pub drive: Option<(f64, f64)>,
+    /// First time `|tip|` exceeded a tenth of the body's length `ℓ`, s (THEORY 6.2's scale).
+    pub tip_past_tenth: Option<f64>,
 }
 
 impl Recorder {
@@ -158,6 +168,8 @@ impl Recorder {
             max_tip: self.max_tip,
             max_drift: [d.energy, d.linear, d.angular],
             max_change: self.max_change,
+            drive: self.drive.map(|(w, _, _)| (w, self.last_energy_change)),
+            tip_past_tenth: self.tip_past_tenth,
         })
     }
 }

@@ -99,7 +99,12 @@ pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
     }
     // Under loads energy and momentum change by the loads' work and impulse: those changes are
     // physics, not integration error, and are reported as such; only free motion has a drift.
-    let conservation = if loaded(&scene, body) {
+    let conservation = if let Some((work, de)) = result.drive {
+        format!(
+            "driven: drive work = {work:.4e} J, E - E0 = {de:.4e} J (balance {:.1e} J, trapezoidal over outputs)",
+            (work - de).abs()
+        )
+    } else if loaded(&scene, body) {
         let [e, p, h] = result.max_change;
         format!(
             "work of the loads max|E - E0| = {e:.1e} J, impulse max|P - P0| = {p:.1e} N s, \
@@ -109,6 +114,12 @@ pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
         let [e, p, h] = result.max_drift;
         format!("free motion, max drift E/P/H = {e:.1e}/{p:.1e}/{h:.1e} (relative)")
     };
+    if let Some(t) = result.tip_past_tenth {
+        eprintln!(
+            "note: |tip| first exceeded ℓ/10 = {:.3} m at t = {t} s",
+            0.1 * body.info().length
+        );
+    }
     println!(
         "{} {}: t = {} s, {}, max|tip| = {:.3e} m, {conservation}, steps = {} ({} rejected), \
          rhs = {}, wall = {:.1} ms -> {}",
