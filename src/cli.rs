@@ -26,6 +26,10 @@ enum Command {
         /// Print only the derived equations, not the Rust code.
         #[arg(long)]
         equations_only: bool,
+        /// The variant with geometric stiffening (the module `<name>_stiff` of a body that
+        /// declares `stiffening: geometric;`).
+        #[arg(long)]
+        stiffening: bool,
     },
     /// Compare generated, hand-derived and printed equations (17)-(23) at random states.
     Check {
@@ -66,7 +70,8 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
         Command::Expand {
             body,
             equations_only,
-        } => crate::expand::run(&body, equations_only),
+            stiffening,
+        } => crate::expand::run(&body, equations_only, stiffening),
         Command::Check { body, states } => crate::check::run(registry, &body, states),
         Command::Run(args) => crate::run::run(registry, &args),
         Command::Chart(args) => crate::chart::run(registry, &args),

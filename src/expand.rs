@@ -3,8 +3,13 @@
 use quasiflex_codegen::pipeline::{self, Source};
 use std::path::Path;
 
-pub fn run(body: &Path, equations_only: bool) -> anyhow::Result<()> {
-    let derived = pipeline::derive(Source::read(body)?, None)?;
+pub fn run(body: &Path, equations_only: bool, stiffening: bool) -> anyhow::Result<()> {
+    let source = Source::read(body)?;
+    let derived = if stiffening {
+        pipeline::derive_stiffened(source, None)?
+    } else {
+        pipeline::derive(source, None)?
+    };
     print!("{}", derived.describe());
     if !equations_only {
         let e = derived.emit()?;

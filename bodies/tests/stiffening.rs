@@ -127,3 +127,59 @@ fn first_frequency_rises_by_southwells_coefficient() {
         w1.sqrt()
     );
 }
+
+/// The stiffened full model is Lagrangian (the kinetic energy of the foreshortened field, kept
+/// to second order, and the strain energy): a free spinning, deflected arm keeps its energy and
+/// inertial angular momentum to the integrator's tolerance, and the momentum the generated code
+/// reports is the one its equations conserve.
+#[test]
+fn stiffened_full_model_conserves_energy_and_momentum_in_free_motion() {
+    use quasiflex_bodies::REGISTRY;
+    use quasiflex_runtime::scene::Initial;
+    use quasiflex_runtime::simulate::{Observation, Run, Scheme};
+    use quasiflex_runtime::{IntegratorSpec, LoadProfile, LoadSet, ModelKind};
+    use std::ops::ControlFlow;
+    let b = REGISTRY.get("spin_arm_stiff").unwrap();
+    let initial = Initial {
+        r: vec![0.3, -0.2],
+        theta: 0.4,
+        v: vec![0.1, 0.05],
+        omega: 3.0,
+        q: Vec::new(),
+        p: Vec::new(),
+    };
+    let (y, x) = b.initial_state(&initial, &[0.05, -0.01, 0.002, 0.0], &[0.0, 0.1, 0.0, 0.0]);
+    let (e0, h0) = (b.state_energy(&y, &x), b.state_momentum(&y, &x));
+    let t_out: Vec<f64> = (0..=200).map(|k| k as f64 * 0.01).collect();
+    let (mut de, mut dp, mut dh) = (0.0f64, 0.0f64, 0.0f64);
+    let mut observer = |o: &Observation<'_>| {
+        let (e, m) = (b.state_energy(o.y, o.x), b.state_momentum(o.y, o.x));
+        de = de.max((e / e0 - 1.0).abs());
+        dp = dp
+            .max((m.linear[0] - h0.linear[0]).hypot(m.linear[1] - h0.linear[1]) / h0.linear_norm());
+        dh = dh.max((m.angular[2] / h0.angular[2] - 1.0).abs());
+        ControlFlow::Continue(())
+    };
+    b.simulate(
+        Run {
+            model: ModelKind::Full,
+            scheme: Scheme::Spec(IntegratorSpec::Dopri5 {
+                rtol: 1e-11,
+                atol: 1e-13,
+                h_max: None,
+                max_steps: None,
+            }),
+            loads: LoadSet::new(vec![LoadProfile::zero()]),
+            y: &y,
+            x: &x,
+            t_out: &t_out,
+            prescribed: Default::default(),
+        },
+        &mut observer,
+    )
+    .unwrap();
+    assert!(
+        de < 1e-8 && dp < 1e-8 && dh < 1e-8,
+        "drift E {de:e}, P {dp:e}, H {dh:e}"
+    );
+}
