@@ -283,6 +283,41 @@ fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), Emit
     Ok(())
 }
 
+/// The full model's Jacobian blocks ([`crate::lagrange::FullJacobian`]): three functions, so
+/// that each stays small enough to compile quickly and an implicit integrator calls only what
+/// it needs.
+fn emit_jacobian(cx: &mut Ctx) -> Result<(), EmitError> {
+    let q = &cx.model.quasi;
+    let j = &cx.model.full_jacobian;
+    let nq = cx.model.nq();
+    let (y, x, xd) = (
+        vec_arg("y", &q.syms.y),
+        vec_arg("x", &q.syms.x),
+        vec_arg("xd", &q.syms.xd),
+    );
+    let u = cx.u.clone();
+    cx.f(
+        "full_jacobian_y",
+        "Full model (quasi-coordinates): `∂E/∂y` of the residual `E = M(y) ẋ − f(y, x, u)` \
+         (NX×NY), `∂M/∂y · ẋ` included; for implicit integrators.",
+        vec![y.clone(), x.clone(), xd, u.clone()],
+        vec![Ctx::mat("j", nq, nq, &j.residual_y)],
+    )?;
+    cx.f(
+        "full_jacobian_x",
+        "Full model (quasi-coordinates): `∂E/∂x = −∂f/∂x` (NX×NX); `∂E/∂ẋ` is [`full_mass`].",
+        vec![y.clone(), x.clone(), u],
+        vec![Ctx::mat("j", nq, nq, &j.residual_x)],
+    )?;
+    cx.f(
+        "full_kinematics_jacobian",
+        "Full model (quasi-coordinates): `∂(S(y) x)/∂y` (NY×NY); `∂(S x)/∂x = S(y)`.",
+        vec![y, x],
+        vec![Ctx::mat("j", nq, nq, &j.kinematics_y)],
+    )?;
+    Ok(())
+}
+
 /// The constant tables the equations name (full data, also for users of the model).
 fn constants(m: &mut RustModule, body: &BodyIntegrals) -> Result<(), EmitError> {
     m.const_scalar("M_TOTAL", body.m, "Mass `m = ∫dm`, kg.")?;
@@ -405,6 +440,7 @@ pub fn emit_planar(
     if let Some(sc) = &model.schur {
         emit_schur(&mut cx, sc)?;
     }
+    emit_jacobian(&mut cx)?;
 
     // Energies and momenta (quasi-coordinates).
     let q = &model.quasi;

@@ -154,6 +154,23 @@ pub fn emit_planar_glue(
             fn accelerations(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, u: &[f64], xdot: &mut #sv<f64, #nq_l>) -> Option<bool> {
                 Some(full_accel(y, x, u, xdot))
             }
+            fn residual_jacobian(
+                &self,
+                y: &#sv<f64, #nq_l>,
+                x: &#sv<f64, #nq_l>,
+                xdot: &#sv<f64, #nq_l>,
+                u: &[f64],
+                jy: &mut #sm<f64, #nq_l, #nq_l>,
+                jx: &mut #sm<f64, #nq_l, #nq_l>,
+            ) -> Option<()> {
+                full_jacobian_y(y, x, xdot, u, jy);
+                full_jacobian_x(y, x, u, jx);
+                Some(())
+            }
+            fn kinematics_jacobian(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, jy: &mut #sm<f64, #nq_l, #nq_l>) -> Option<()> {
+                full_kinematics_jacobian(y, x, jy);
+                Some(())
+            }
             fn energy(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>) -> f64 {
                 kinetic_energy(y, x) + potential_energy(y)
             }

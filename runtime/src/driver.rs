@@ -180,6 +180,19 @@ where
         Ok(())
     }
 
+    /// The generated Jacobian (`crate::implicit::full_ode_jacobian`), not differences.
+    fn jacobian(
+        &mut self,
+        t: f64,
+        z: &SVector<f64, N>,
+        jac: &mut SMatrix<f64, N, N>,
+    ) -> Result<bool, RhsError> {
+        let mut dz = SVector::<f64, N>::zeros();
+        self.rhs(t, z, &mut dz)?; // ẋ at z, and the loads at t into `self.u`
+        self.factorizations += 1;
+        crate::implicit::full_ode_jacobian::<M, NY, NX, N>(&self.model, z, &dz, &self.u, jac)
+    }
+
     fn breakpoints(&self) -> Vec<f64> {
         self.loads.breakpoints()
     }

@@ -6,6 +6,8 @@
 //!   and the reconstruction of the total motion (THEORY 3.4, 4.4–4.6);
 //! * integrators ([`ode`]): fixed-step RK4 and adaptive Dormand–Prince 5(4) with dense output;
 //!   the exponential RK4 that integrates the stiff linear part exactly ([`exponential`]);
+//!   implicit generalized-α and the trapezoidal rule with Newton on the system's Jacobian (the
+//!   generated one for the full model) ([`implicit`]);
 //! * adapters that turn models into ODEs, including the perturbation driver that advances zero
 //!   and first order together as one system (THEORY 4.10) ([`driver`]);
 //! * the object-safe view of a generated body ([`body`]: its declared names, sizes and shapes,
@@ -23,6 +25,7 @@
 pub mod body;
 pub mod driver;
 pub mod exponential;
+pub mod implicit;
 pub mod linalg;
 pub mod loads;
 pub mod model;
@@ -39,6 +42,7 @@ pub use nalgebra;
 pub use body::{Body, BodyInfo, MotionKind, Registry};
 pub use driver::{DriverError, FullOde, PerturbationOde, RigidOde};
 pub use exponential::ExpRk4;
+pub use implicit::{GeneralizedAlpha, Newton, Refresh};
 pub use linalg::{Factorization, jacobian_fd};
 pub use loads::{LoadProfile, LoadSet, Loads, NoLoads};
 pub use model::{

@@ -95,6 +95,33 @@ pub trait FullModel<const NY: usize, const NX: usize> {
     ) -> Option<bool> {
         None
     }
+
+    /// The residual's Jacobian blocks for implicit integrators: with `E = M(y) ẋ − f(y, x, u)`,
+    /// `jy = ∂E/∂y` at the given `ẋ` (it carries `∂M/∂y · ẋ`) and `jx = ∂E/∂x = −∂f/∂x`
+    /// (`∂E/∂ẋ` is `M`). Both outputs are zeroed by the caller. `None`: the model has none
+    /// (a generated model always has, derived symbolically).
+    fn residual_jacobian(
+        &self,
+        _y: &SVector<f64, NY>,
+        _x: &SVector<f64, NX>,
+        _xdot: &SVector<f64, NX>,
+        _u: &[f64],
+        _jy: &mut SMatrix<f64, NX, NY>,
+        _jx: &mut SMatrix<f64, NX, NX>,
+    ) -> Option<()> {
+        None
+    }
+
+    /// `∂(S(y) x)/∂y` into `jy` (zeroed by the caller); `∂(S x)/∂x = S(y)` is the kinematics at
+    /// unit vectors. `None`: the model has none.
+    fn kinematics_jacobian(
+        &self,
+        _y: &SVector<f64, NY>,
+        _x: &SVector<f64, NX>,
+        _jy: &mut SMatrix<f64, NY, NY>,
+    ) -> Option<()> {
+        None
+    }
 }
 
 /// Zero-order (rigid) model (THEORY P5):

@@ -44,6 +44,18 @@ pub trait OdeSystem<const N: usize> {
         0
     }
 
+    /// `∂F/∂z` at `(t, z)` into `jac` (every entry written), for implicit integrators.
+    /// `Ok(false)`: the system has no Jacobian of its own and an implicit integrator forms one
+    /// by central differences.
+    fn jacobian(
+        &mut self,
+        _t: f64,
+        _z: &SVector<f64, N>,
+        _jac: &mut nalgebra::SMatrix<f64, N, N>,
+    ) -> Result<bool, RhsError> {
+        Ok(false)
+    }
+
     /// Times at which `F` or its time derivative jumps (load breakpoints), sorted. Every
     /// integrator ends a step at each instead of stepping across the kink.
     fn breakpoints(&self) -> Vec<f64> {
@@ -111,6 +123,19 @@ pub enum IntegrateError {
         t: f64,
         /// Reason given by the model.
         reason: String,
+    },
+    /// The Newton iteration of an implicit step did not converge (it diverged, stalled, or
+    /// ran out of iterations with the Jacobian refreshed).
+    #[error(
+        "Newton iteration failed at t = {t} s after {iterations} iterations (last correction {residual:e} of the tolerance; reduce the step)"
+    )]
+    NewtonFailed {
+        /// End time of the failed step, s.
+        t: f64,
+        /// Iterations spent on the step.
+        iterations: usize,
+        /// The last Newton correction in units of the tolerance (≤ 1 would have converged).
+        residual: f64,
     },
     /// The integrator settings or output times are invalid.
     #[error("invalid integrator setting: {reason}")]

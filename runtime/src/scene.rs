@@ -6,7 +6,8 @@
 //! output_interval = 0.01   # s
 //! model = "perturbation"   # rigid | perturbation | full
 //! [integrator]
-//! method = "dopri5"        # or "rk4" / "exp_rk4" with `step`
+//! method = "dopri5"        # or "rk4" / "exp_rk4" / "trapezoidal" with `step`,
+//!                          # or "generalized_alpha" with `step` and `rho_inf`
 //! rtol = 1e-9
 //! atol = 1e-12
 //! [initial]
@@ -34,6 +35,7 @@
 //! `validate` (and callers, through [`Scene::error_at`]) point into the file too.
 
 use crate::exponential::ExpRk4;
+use crate::implicit::GeneralizedAlpha;
 use crate::loads::{LoadProfile, LoadSet, num};
 use crate::monitor::ValidityThresholds;
 use crate::ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, Rk4};
@@ -86,6 +88,21 @@ pub enum IntegratorSpec {
         /// Step, s.
         step: f64,
     },
+    /// Fixed-step trapezoidal rule (implicit, A-stable, order 2, no numerical damping), Newton
+    /// on the generated Jacobian; the perturbation model runs it split ([`crate::split`]).
+    Trapezoidal {
+        /// Step, s.
+        step: f64,
+    },
+    /// Fixed-step first-order generalized-α (Jansen–Whiting–Hulbert), order 2, with the
+    /// highest modes damped to the spectral radius `rho_inf` per step; the perturbation model
+    /// runs it split ([`crate::split`]).
+    GeneralizedAlpha {
+        /// Step, s.
+        step: f64,
+        /// High-frequency spectral radius, `0 ≤ rho_inf ≤ 1` (1: no damping, 0: the most).
+        rho_inf: f64,
+    },
 }
 
 impl IntegratorSpec {
@@ -102,7 +119,7 @@ impl IntegratorSpec {
                 max_steps: max_steps.unwrap_or(Dopri5::DEFAULT_MAX_STEPS),
                 ..Dopri5::new(rtol, atol)
             }),
-            Self::Rk4 { .. } | Self::ExpRk4 { .. } => None,
+            _ => None,
         }
     }
 
@@ -110,7 +127,7 @@ impl IntegratorSpec {
     pub fn rk4(&self) -> Option<Rk4> {
         match *self {
             Self::Rk4 { step } => Some(Rk4::new(step)),
-            Self::Dopri5 { .. } | Self::ExpRk4 { .. } => None,
+            _ => None,
         }
     }
 }
@@ -136,6 +153,12 @@ impl Integrator for IntegratorSpec {
                 .integrate(sys, t0, y0, t_out, observer),
             Self::Rk4 { step } => Rk4::new(step).integrate(sys, t0, y0, t_out, observer),
             Self::ExpRk4 { step } => ExpRk4::new(step).integrate(sys, t0, y0, t_out, observer),
+            Self::Trapezoidal { step } => {
+                GeneralizedAlpha::trapezoidal(step).integrate(sys, t0, y0, t_out, observer)
+            }
+            Self::GeneralizedAlpha { step, rho_inf } => {
+                GeneralizedAlpha::new(step, rho_inf).integrate(sys, t0, y0, t_out, observer)
+            }
         }
     }
 }
@@ -583,7 +606,7 @@ fn expected(key: &str) -> Option<&'static str> {
         "output_interval" => "the time between output samples in s, e.g. `output_interval = 0.01`",
         "model" => "`\"rigid\"`, `\"perturbation\"` or `\"full\"`, e.g. `model = \"perturbation\"`",
         "integrator" => {
-            "a table: `method = \"dopri5\"` with `rtol` and `atol`, or `method = \"rk4\"` or `\"exp_rk4\"` with `step`"
+            "a table: `method = \"dopri5\"` with `rtol` and `atol`, `method = \"rk4\"`, `\"exp_rk4\"` or `\"trapezoidal\"` with `step`, or `method = \"generalized_alpha\"` with `step` and `rho_inf`"
         }
         "initial" => "a table of `r`, `theta`, `v`, `omega`, `q` and `p`, each optional",
         "r" => "the position `[x, y]` in m, e.g. `r = [0.0, 0.0]`",
@@ -592,10 +615,13 @@ fn expected(key: &str) -> Option<&'static str> {
         "omega" => "the angular rate in rad/s, e.g. `omega = 1.0`",
         "q" => "the modal coordinates, one per mode, e.g. `q = [0.0, 0.0, 0.0, 0.0]`",
         "p" => "the modal velocities, one per mode, e.g. `p = [0.0, 0.0, 0.0, 0.0]`",
-        "method" => "`\"dopri5\"`, `\"rk4\"` or `\"exp_rk4\"`",
+        "method" => {
+            "`\"dopri5\"`, `\"rk4\"`, `\"exp_rk4\"`, `\"trapezoidal\"` or `\"generalized_alpha\"`"
+        }
         "rtol" => "the relative tolerance, e.g. `rtol = 1e-9`",
         "atol" => "the absolute tolerance, e.g. `atol = 1e-12`",
         "step" => "the fixed step in s, e.g. `step = 1e-3`",
+        "rho_inf" => "the high-frequency spectral radius in [0, 1], e.g. `rho_inf = 0.8`",
         "h_max" => "the largest step in s, e.g. `h_max = 0.01`",
         "max_steps" => "the step budget, a whole number, e.g. `max_steps = 1000000`",
         "kind" => {
@@ -952,7 +978,21 @@ impl Scene {
                     )?;
                 }
             }
-            IntegratorSpec::Rk4 { step } | IntegratorSpec::ExpRk4 { step } => {
+            IntegratorSpec::Rk4 { step }
+            | IntegratorSpec::ExpRk4 { step }
+            | IntegratorSpec::Trapezoidal { step }
+            | IntegratorSpec::GeneralizedAlpha { step, .. } => {
+                if let IntegratorSpec::GeneralizedAlpha { rho_inf, .. } = self.integrator
+                    && !(0.0..=1.0).contains(&rho_inf)
+                {
+                    bad(
+                        "integrator.rho_inf",
+                        format!(
+                            "{} is outside [0, 1]: the high-frequency spectral radius, 1 for no damping (the trapezoidal rule), 0 for the most, e.g. 0.8",
+                            num(rho_inf)
+                        ),
+                    )?;
+                }
                 positive("integrator.step", step, "the fixed step in s, e.g. 1e-3")?;
                 if step > self.duration {
                     bad(

@@ -12,7 +12,7 @@ use crate::model::{
 };
 use crate::ode::{IntegrateError, Integrator, Outcome, Stats};
 use crate::scene::{IntegratorSpec, ModelKind};
-use crate::split::SplitTrapezoid;
+use crate::split::{SplitGeneralizedAlpha, SplitTrapezoid};
 use nalgebra::SVector;
 use std::ops::ControlFlow;
 
@@ -283,6 +283,18 @@ where
         observe_total(&body, t, (&y0, &x0, &y1, &x1), Some(validity), observer)
     };
     let o = match run.scheme {
+        // The implicit schemes run split: the first order is linear, one solve per step.
+        Scheme::Spec(IntegratorSpec::Trapezoidal { step }) => {
+            ode.integrate_split::<N1, _>(SplitTrapezoid { h: step }, 0.0, z0, run.t_out, record)?
+        }
+        Scheme::Spec(IntegratorSpec::GeneralizedAlpha { step, rho_inf }) => ode
+            .integrate_split_alpha::<N1, _>(
+                SplitGeneralizedAlpha { h: step, rho_inf },
+                0.0,
+                z0,
+                run.t_out,
+                record,
+            )?,
         Scheme::Spec(spec) => spec.integrate(&mut ode, 0.0, z0, run.t_out, record)?,
         Scheme::Split { h } => {
             ode.integrate_split::<N1, _>(SplitTrapezoid { h }, 0.0, z0, run.t_out, record)?

@@ -3,8 +3,15 @@
 //! trapezoidal rule (A-stable, order 2) for the linear first-order problem with its
 //! coefficients taken at the zero-order states at both ends of the step. Because the
 //! first-order system is linear, each implicit step is one linear solve: no Newton iteration.
+//!
+//! [`SplitGeneralizedAlpha`] is the same split with the first order advanced by the
+//! first-order generalized-α method of [`crate::implicit`] (`F` weighted at the step's ends, so
+//! the same end coefficients serve): `(c I − α_f A₊) z₊ = c z + (α_m/γ − 1) ż + (1 − α_f)
+//! (A z + b) + α_f b₊`, `c = α_m/(hγ)`, with the algorithmic rate `ż` carried between steps
+//! (restarted as `A z + b` at a load breakpoint); `ρ∞ = 1` is the trapezoidal rule.
 
 use crate::driver::PerturbationOde;
+use crate::implicit::AlphaParameters;
 use crate::linalg::Lu;
 use crate::loads::Loads;
 use crate::model::{FirstOrderModel, OperatingPoint, ZeroOrderModel};
@@ -17,6 +24,15 @@ pub struct SplitTrapezoid {
     /// Largest step, s; each interval between output times and load breakpoints is divided
     /// into equal steps no longer than this.
     pub h: f64,
+}
+
+/// Fixed-step split integrator: RK4 (zero order) + first-order generalized-α (first order).
+#[derive(Debug, Clone, Copy)]
+pub struct SplitGeneralizedAlpha {
+    /// Largest step, s, as for [`SplitTrapezoid`].
+    pub h: f64,
+    /// High-frequency spectral radius of the first-order step, `0 ≤ ρ∞ ≤ 1`.
+    pub rho_inf: f64,
 }
 
 /// The first-order system `ż1 = A z1 + b` at one operating point, `z1 = [y1; x1]`.
@@ -118,11 +134,49 @@ where
         t0: f64,
         z0: SVector<f64, N>,
         t_out: &[f64],
+        observer: O,
+    ) -> Result<Outcome<N>, IntegrateError>
+    where
+        O: FnMut(f64, &SVector<f64, N>) -> std::ops::ControlFlow<()>,
+    {
+        self.split_run::<N1, O>(scheme.h, None, t0, z0, t_out, observer)
+    }
+
+    /// Integrates with [`SplitGeneralizedAlpha`]; otherwise as [`Self::integrate_split`].
+    pub fn integrate_split_alpha<const N1: usize, O>(
+        &mut self,
+        scheme: SplitGeneralizedAlpha,
+        t0: f64,
+        z0: SVector<f64, N>,
+        t_out: &[f64],
+        observer: O,
+    ) -> Result<Outcome<N>, IntegrateError>
+    where
+        O: FnMut(f64, &SVector<f64, N>) -> std::ops::ControlFlow<()>,
+    {
+        if !(0.0..=1.0).contains(&scheme.rho_inf) {
+            return Err(IntegrateError::InvalidSetting {
+                reason: format!("rho_inf must be in [0, 1], got {}", scheme.rho_inf),
+            });
+        }
+        let p = AlphaParameters::new(scheme.rho_inf);
+        self.split_run::<N1, O>(scheme.h, Some(p), t0, z0, t_out, observer)
+    }
+
+    /// The split run: first order by the trapezoidal rule (`alpha = None`) or generalized-α.
+    fn split_run<const N1: usize, O>(
+        &mut self,
+        h_max: f64,
+        alpha: Option<AlphaParameters>,
+        t0: f64,
+        z0: SVector<f64, N>,
+        t_out: &[f64],
         mut observer: O,
     ) -> Result<Outcome<N>, IntegrateError>
     where
         O: FnMut(f64, &SVector<f64, N>) -> std::ops::ControlFlow<()>,
     {
+        let scheme = SplitTrapezoid { h: h_max };
         if N1 != NY1 + NX1 {
             return Err(IntegrateError::InvalidSetting {
                 reason: format!("N1 = {N1} but NY1 + NX1 = {}", NY1 + NX1),
@@ -138,6 +192,8 @@ where
         let eye = SMatrix::<f64, N1, N1>::identity();
         let mut stopped = false;
         let mut carried: Option<Linear<N1>> = None;
+        // Generalized-α's algorithmic first-order rate; `None`: restart with `A z1 + b`.
+        let mut rate1: Option<SVector<f64, N1>> = None;
         crate::ode::check_outputs(t0, t_out)?;
         let mut stretches = crate::ode::Stretches::new(self.loads.breakpoints(), t0, scheme.h);
         for &to in t_out {
@@ -175,11 +231,31 @@ where
                     let mut z1 = SVector::<f64, N1>::zeros();
                     z1.fixed_rows_mut::<NY1>(0).copy_from(&y1);
                     z1.fixed_rows_mut::<NX1>(NY1).copy_from(&x1);
-                    let mut rhs = (eye + now.a * (h / 2.0)) * z1 + (now.b + next.b) * (h / 2.0);
-                    let lu = Lu::new(eye - next.a * (h / 2.0))
-                        .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
+                    let rhs = match alpha {
+                        None => {
+                            let mut rhs =
+                                (eye + now.a * (h / 2.0)) * z1 + (now.b + next.b) * (h / 2.0);
+                            let lu = Lu::new(eye - next.a * (h / 2.0))
+                                .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
+                            lu.solve_mut(&mut rhs);
+                            rhs
+                        }
+                        Some(p) => {
+                            let f_now = now.a * z1 + now.b;
+                            let zd = rate1.take().unwrap_or(f_now);
+                            let c = p.alpha_m / (h * p.gamma);
+                            let mut rhs = z1 * c
+                                + zd * (p.alpha_m / p.gamma - 1.0)
+                                + f_now * (1.0 - p.alpha_f)
+                                + next.b * p.alpha_f;
+                            let lu = Lu::new(eye * c - next.a * p.alpha_f)
+                                .ok_or(IntegrateError::SingularMassMatrix { t: t + h })?;
+                            lu.solve_mut(&mut rhs);
+                            rate1 = Some(zd + (rhs - z1 - zd * h) / (h * p.gamma));
+                            rhs
+                        }
+                    };
                     stats.factorizations += 1;
-                    lu.solve_mut(&mut rhs);
                     carried = Some(next);
                     let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
                     let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
@@ -201,6 +277,7 @@ where
                 if stretch.at_break {
                     // The loads jump here: the next step's coefficients are not the last one's.
                     carried = None;
+                    rate1 = None;
                 }
             }
             if observer(t, &z).is_break() {

@@ -1,11 +1,13 @@
 //! The derivation of a planar body's equations, stage by stage: point symbols and body
 //! constants, the quasi-coordinate and inertial forms, each form's zero/first-order split, the
-//! energies in ε and the momenta, factoring for emission and the build-time solves.
+//! energies in ε and the momenta, factoring for emission, the build-time solves and the full
+//! model's Jacobian.
 
 use super::consts::{Consts, PointSyms};
 use super::energy::{expand_energies, momentum};
 use super::form::{build_form, first_order_part};
 use super::inertial::inertial_form;
+use super::jacobian::full_jacobian;
 use super::quasi::quasi_form;
 use super::solve::{first_order_accel, perturbation_rates, schur_solve};
 use super::{PlanarModel, ids};
@@ -84,6 +86,7 @@ pub fn derive_planar(
     let momentum_1 = momentum.map(|m| first_order_part(&mut a, &quasi, m));
     quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
     let perturbation_rates = perturbation_rates(&mut a, &c.list, &quasi);
+    let full_jacobian = full_jacobian(&mut a, &quasi);
 
     Ok(PlanarModel {
         arena: a,
@@ -100,5 +103,6 @@ pub fn derive_planar(
         momentum_1,
         schur,
         perturbation_rates,
+        full_jacobian,
     })
 }

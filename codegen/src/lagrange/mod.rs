@@ -15,17 +15,20 @@
 //! Files by concept: body constants and integrals over the body (`consts`), the derivation
 //! of both forms (`derive`), the zero/first-order split of a form (`form`), the build-time
 //! solves (`solve`: structured Schur solve, first-order accelerations, fused perturbation
-//! rates) and the energy expansion in ε (`energy`).
+//! rates), the energy expansion in ε (`energy`) and the full model's Jacobian for implicit
+//! integrators (`jacobian`).
 
 mod consts;
 mod derive;
 mod energy;
 mod form;
 mod inertial;
+mod jacobian;
 mod quasi;
 mod solve;
 
 pub use derive::derive_planar;
+pub use jacobian::FullJacobian;
 
 use crate::expr::{Arena, Id, Sym};
 
@@ -153,6 +156,8 @@ pub struct PlanarModel {
     /// subexpression of both orders (the attitude's sine and cosine, `ω0²`, the loads). `None`
     /// unless both `M0` and `M̂0` are state-free and positive definite.
     pub perturbation_rates: Option<Vec<Id>>,
+    /// The quasi full model's Jacobian blocks (implicit integrators).
+    pub full_jacobian: FullJacobian,
 }
 
 impl PlanarModel {
