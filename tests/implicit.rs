@@ -307,3 +307,117 @@ fn trapezoidal_energy_error_falls_as_h_squared_on_the_free_spin() {
         );
     }
 }
+
+/// Full Newton on the generated Jacobian: once in its basin the correction is squared each
+/// iteration (order estimate `log(s₃/s₂)/log(s₂/s₁) ≈ 2`); a frozen Jacobian from the start of
+/// the step converges only linearly on the same step (more iterations).
+#[test]
+fn newton_converges_quadratically_with_the_generated_jacobian() {
+    use quasiflex_bodies::planar_beam as m;
+    use quasiflex_runtime::Refresh;
+    let mut z = SVector::<f64, 14>::zeros();
+    z[7 + 2] = 3.0; // ω, rad/s: strong centrifugal coupling
+    z[3] = 0.02; // first mode, m
+    z[7 + 3] = 1.0;
+    let h = 0.05;
+    let loads = || LoadSet::new(vec![LoadProfile::Constant { value: 2.0 }; 2]);
+    let mut ode = FullOde::<m::Model, LoadSet, 7, 7, 14>::new(m::Model, loads(), None).unwrap();
+    let mut scheme = GeneralizedAlpha::new(h, 0.8);
+    scheme.newton.rtol = 1e-14;
+    scheme.newton.atol = 1e-16;
+    scheme.newton.max_iterations = 30;
+    scheme.newton.refresh = Refresh::EveryIteration;
+    let (z1, full) = scheme.newton_trace(&mut ode, 0.0, &z, h).unwrap();
+    eprintln!("full Newton corrections (in tolerances): {}", sci(&full));
+    assert!(full.len() <= 6, "{full:?}");
+    // Each correction about the square of the last (in absolute terms, the tolerance scale
+    // being fixed): order ln(s₃/s₂)/ln(s₂/s₁) ≈ 2 over every triple.
+    assert!(full.len() >= 4, "{full:?}");
+    for w in full.windows(3) {
+        let order = (w[2] / w[1]).ln() / (w[1] / w[0]).ln();
+        eprintln!("convergence order {order:.2}");
+        assert!(order > 1.7, "order {order} ({full:?})");
+    }
+
+    // The same step with modified Newton (Jacobian of the start state, kept): the same
+    // solution, linear convergence.
+    scheme.newton.refresh = Refresh::WhenSlow;
+    let mut ode2 = FullOde::<m::Model, LoadSet, 7, 7, 14>::new(m::Model, loads(), None).unwrap();
+    let (z2, modified) = scheme.newton_trace(&mut ode2, 0.0, &z, h).unwrap();
+    eprintln!("modified Newton corrections: {}", sci(&modified));
+    assert!(modified.len() > full.len(), "{modified:?} vs {full:?}");
+    assert!((z1 - z2).amax() < 1e-10 * z1.amax(), "{z1} {z2}");
+}
+
+/// `scenes/slew.toml` on the 16-mode beam, full model: the trapezoidal rule at 100× RK4's
+/// stability limit (h ω_max = 283) against Dormand–Prince at rtol 1e-10, at every 0.5 s.
+/// The rigid motion (θ, ω) converges at order 2; the elastic modes are not resolved at that
+/// step (h ω₁ ≈ 2.4) and are not asked to be.
+#[test]
+fn trapezoidal_slew_at_100x_rk4_limit_agrees_with_dormand_prince_at_order_2() {
+    use quasiflex_bodies::planar_beam_n16 as m;
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/slew.toml")).unwrap();
+    let scene = Scene::from_toml_str(&text, "scenes/slew.toml").unwrap();
+    let k: Vec<Vec<f64>> = m::K.iter().map(|r| r.to_vec()).collect();
+    let (omega, _) = highest_mode::<19>(m::full_mass, &k);
+    let rk4_limit = RK4_LIMIT / omega;
+    let t_out: Vec<f64> = (1..=12).map(|i| 0.5 * i as f64).collect();
+    assert_eq!(*t_out.last().unwrap(), scene.duration);
+    let loads = || scene.load_set(&m::LOAD_NAMES);
+    let z0 = SVector::<f64, 38>::zeros(); // at rest, undeformed, as the scene says
+    assert!(scene.initial.theta == 0.0 && scene.initial.omega == 0.0);
+    let go = |integ: &dyn Fn(
+        &mut FullOde<m::Model, LoadSet, 19, 19, 38>,
+        &mut Vec<SVector<f64, 38>>,
+    )| {
+        let mut ode =
+            FullOde::<m::Model, LoadSet, 19, 19, 38>::new(m::Model, loads(), None).unwrap();
+        let mut out = Vec::new();
+        integ(&mut ode, &mut out);
+        out
+    };
+    let record = |out: &mut Vec<SVector<f64, 38>>, z: &SVector<f64, 38>| {
+        out.push(*z);
+        ControlFlow::Continue(())
+    };
+    let reference = go(&|ode, out| {
+        quasiflex_runtime::Dopri5::new(1e-10, 1e-13)
+            .integrate(ode, 0.0, z0, &t_out, |_, z| record(out, z))
+            .unwrap();
+    });
+    assert!(
+        (reference.last().unwrap()[2] - 1.0).abs() < 0.05,
+        "the slew turns ~1 rad"
+    );
+    let mut errors = Vec::new();
+    for steps_per_output in [19, 38, 76] {
+        let h = 0.5 / steps_per_output as f64;
+        let zs = go(&|ode, out| {
+            GeneralizedAlpha::trapezoidal(h)
+                .integrate(ode, 0.0, z0, &t_out, |_, z| record(out, z))
+                .unwrap();
+        });
+        let err = zs
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a[2] - b[2]).abs().max((a[19 + 2] - b[19 + 2]).abs()))
+            .fold(0.0_f64, f64::max);
+        eprintln!(
+            "slew n = 16, trapezoidal h = {h:.4e} s ({:.0}× RK4's limit): max |Δθ|, |Δω| = {err:.3e}",
+            h / rk4_limit
+        );
+        errors.push(err);
+    }
+    assert!(0.5 / 19.0 > 100.0 * rk4_limit);
+    assert!(errors[0] < 1e-3, "{errors:?}");
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 2.0).abs() < 0.3, "order {order} ({errors:?})");
+    }
+}
+
+fn sci(v: &[f64]) -> String {
+    let s: Vec<String> = v.iter().map(|x| format!("{x:.2e}")).collect();
+    s.join(", ")
+}

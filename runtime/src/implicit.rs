@@ -153,9 +153,10 @@ impl GeneralizedAlpha {
         Ok(())
     }
 
-    /// One step of length `h` from `(t, z)` with full Newton, starting from `ż = F(t, z)`,
-    /// returning the new state and the scaled norm of every Newton correction (≤ 1 is
-    /// converged): the convergence history that shows the Jacobian is exact.
+    /// One step of length `h` from `(t, z)`, starting from `ż = F(t, z)` with the Jacobian at
+    /// `z`, returning the new state and the scaled norm of every Newton correction (≤ 1 is
+    /// converged): the convergence history that shows whether the Jacobian is exact (with
+    /// [`Refresh::EveryIteration`], quadratic).
     pub fn newton_trace<const N: usize, S: OdeSystem<N>>(
         &self,
         sys: &mut S,
@@ -167,13 +168,7 @@ impl GeneralizedAlpha {
         let mut fz = SVector::zeros();
         sys.rhs(t, z, &mut fz)
             .map_err(|e| IntegrateError::from_rhs(e, t))?;
-        let scheme = Self {
-            newton: Newton {
-                refresh: Refresh::EveryIteration,
-                ..self.newton
-            },
-            ..*self
-        };
+        let scheme = *self;
         let mut work = Work::new();
         let mut trace = Vec::new();
         let mut stats = Stats::default();
