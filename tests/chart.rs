@@ -104,6 +104,9 @@ fn chart_writes_csv_and_charts() {
         ("full", "rk4"),
         ("full", "dopri5"),
         ("full", "exp_rk4"),
+        ("perturbation", "split_alpha_0.8"),
+        ("full", "trapezoidal"),
+        ("full", "gen_alpha_0.8"),
     ] {
         assert!(
             rows.iter()

@@ -1,5 +1,6 @@
 //! The chart's grid: every model × integrator ladder (RK4 steps, Dormand–Prince tolerances,
-//! exponential RK4 steps, the split scheme's steps) and the reference's settings.
+//! exponential RK4 steps, the split schemes' steps, the full model's implicit schemes' steps)
+//! and the reference's settings.
 
 use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
 
@@ -14,6 +15,11 @@ pub const DP_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 pub const EXP_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 /// Split-scheme steps, s.
 pub const SPLIT_STEPS: [f64; 7] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
+/// Steps of the full model's implicit schemes (trapezoidal, generalized-α), s: they stay
+/// stable far beyond RK4's limit, so the ladder starts at the output interval.
+pub const IMPLICIT_STEPS: [f64; 6] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4];
+/// The generalized-α damping charted (a usual choice: the highest modes lose 20 % a step).
+pub const RHO_INF: f64 = 0.8;
 /// Reference step (exponential RK4 on the full model) and the halved one its convergence is
 /// checked against. Exponential RK4 is the reference because it is the most accurate scheme
 /// charted (the stiff modes are exact in it); Dormand–Prince at `DP_CHECK_RTOL`, an
@@ -78,6 +84,33 @@ pub fn cases() -> Vec<Case> {
                     scheme: Scheme::Split { h },
                 });
             }
+            // The perturbation model runs an implicit spec split (RK4 + generalized-α).
+            for h in SPLIT_STEPS {
+                out.push(Case {
+                    model,
+                    integrator: "split_alpha_0.8",
+                    setting: h,
+                    scheme: Scheme::Spec(generalized_alpha(h)),
+                });
+            }
+        }
+        if model == ModelKind::Full {
+            for h in IMPLICIT_STEPS {
+                out.push(Case {
+                    model,
+                    integrator: "trapezoidal",
+                    setting: h,
+                    scheme: Scheme::Spec(IntegratorSpec::Trapezoidal { step: h }),
+                });
+            }
+            for h in IMPLICIT_STEPS {
+                out.push(Case {
+                    model,
+                    integrator: "gen_alpha_0.8",
+                    setting: h,
+                    scheme: Scheme::Spec(generalized_alpha(h)),
+                });
+            }
         }
     }
     out
@@ -94,4 +127,12 @@ pub fn model_name(m: ModelKind) -> &'static str {
 /// Exponential RK4 at step `step`, s.
 pub fn exp_rk4(step: f64) -> IntegratorSpec {
     IntegratorSpec::ExpRk4 { step }
+}
+
+/// Generalized-α at step `step`, s, with the charted [`RHO_INF`].
+pub fn generalized_alpha(step: f64) -> IntegratorSpec {
+    IntegratorSpec::GeneralizedAlpha {
+        step,
+        rho_inf: RHO_INF,
+    }
 }

@@ -2,8 +2,9 @@
 //!
 //! Runs the scene for every model (rigid, perturbation, full) × integrator (RK4 over a ladder
 //! of steps, Dormand–Prince over a ladder of tolerances, exponential RK4 over a ladder of steps,
-//! the split RK4 + trapezoidal scheme of the perturbation model over a ladder of steps) ×
-//! mode-count variant of the scene's body,
+//! the split RK4 + trapezoidal and RK4 + generalized-α (ρ∞ = 0.8) schemes of the perturbation
+//! model over a ladder of steps, and the full model's implicit trapezoidal rule and
+//! generalized-α (ρ∞ = 0.8) over a ladder of steps) × mode-count variant of the scene's body,
 //! and measures each run against a reference: the full model with the most modes, exponential
 //! RK4 at h = 1e-4 s. The reference is checked against h = 5e-5 s and against Dormand–Prince at
 //! rtol 1e-12, and both differences are printed.

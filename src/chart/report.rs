@@ -155,7 +155,7 @@ pub fn summary(rows: &[Row], ref_modes: usize) -> String {
 }
 
 /// The (method, integrator) pairs in chart order.
-const LINES: [(ModelKind, &str); 10] = [
+const LINES: [(ModelKind, &str); 13] = [
     (ModelKind::Rigid, "rk4"),
     (ModelKind::Rigid, "dopri5"),
     (ModelKind::Rigid, "exp_rk4"),
@@ -163,9 +163,12 @@ const LINES: [(ModelKind, &str); 10] = [
     (ModelKind::Perturbation, "dopri5"),
     (ModelKind::Perturbation, "exp_rk4"),
     (ModelKind::Perturbation, "split"),
+    (ModelKind::Perturbation, "split_alpha_0.8"),
     (ModelKind::Full, "rk4"),
     (ModelKind::Full, "dopri5"),
     (ModelKind::Full, "exp_rk4"),
+    (ModelKind::Full, "trapezoidal"),
+    (ModelKind::Full, "gen_alpha_0.8"),
 ];
 
 pub fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Chart {
