@@ -421,3 +421,135 @@ fn sci(v: &[f64]) -> String {
     let s: Vec<String> = v.iter().map(|x| format!("{x:.2e}")).collect();
     s.join(", ")
 }
+
+/// One run through the object-safe `Body::simulate` (what `quasiflex run` does), the total
+/// motion's θ and tip deflection at every output.
+fn simulate(
+    body: &dyn quasiflex_runtime::Body,
+    model: quasiflex_runtime::ModelKind,
+    scheme: quasiflex_runtime::Scheme,
+    scene: &Scene,
+    t_out: &[f64],
+) -> Vec<(f64, f64)> {
+    let info = body.info();
+    let (y, x) = body.initial_state(&scene.initial, &[], &[]);
+    let mut out = Vec::new();
+    body.simulate(
+        quasiflex_runtime::Run {
+            model,
+            scheme,
+            loads: scene.load_set(info.loads),
+            y: &y,
+            x: &x,
+            t_out,
+        },
+        &mut |o: &quasiflex_runtime::Observation<'_>| {
+            out.push((o.y[2], info.tip_deflection(o.y)));
+            ControlFlow::Continue(())
+        },
+    )
+    .unwrap();
+    out
+}
+
+fn max_diff(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, f64) {
+    a.iter().zip(b).fold((0.0, 0.0), |(t, d), (p, q)| {
+        (
+            f64::max(t, (p.0 - q.0).abs()),
+            f64::max(d, (p.1 - q.1).abs()),
+        )
+    })
+}
+
+/// The perturbation model with an implicit spec runs split: `trapezoidal` is the split
+/// trapezoid bit for bit, `generalized_alpha` at ρ∞ = 1 is it to round-off, and at ρ∞ = 0.8 it
+/// converges at order 2 to Dormand–Prince on the same model (first second of the slew).
+#[test]
+fn perturbation_model_runs_the_implicit_specs_split() {
+    use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/slew.toml")).unwrap();
+    let scene = Scene::from_toml_str(&text, "scenes/slew.toml").unwrap();
+    let body = quasiflex_bodies::planar_beam::PlanarBeam;
+    let t_out: Vec<f64> = (1..=100).map(|i| 0.01 * i as f64).collect();
+    let run = |scheme| simulate(&body, ModelKind::Perturbation, scheme, &scene, &t_out);
+    let h = 2e-3;
+    let split = run(Scheme::Split { h });
+    assert_eq!(
+        run(Scheme::Spec(IntegratorSpec::Trapezoidal { step: h })),
+        split
+    );
+    let alpha1 = run(Scheme::Spec(IntegratorSpec::GeneralizedAlpha {
+        step: h,
+        rho_inf: 1.0,
+    }));
+    let (dt, dd) = max_diff(&alpha1, &split);
+    assert!(
+        dt < 1e-13 && dd < 1e-15,
+        "ρ∞ = 1 vs the trapezoid: {dt:e} rad, {dd:e} m"
+    );
+
+    let reference = run(Scheme::Spec(IntegratorSpec::Dopri5 {
+        rtol: 1e-12,
+        atol: 1e-15,
+        h_max: None,
+        max_steps: None,
+    }));
+    // Steps at which the highest mode (805 rad/s) is resolved, h ω₄ ≤ 0.2: at coarser ones
+    // the tip error is that of unresolved modes, not yet in the h² regime (measured flat at
+    // 4.6e-9 m over h = 4e-3 … 1e-3 s, as for the split trapezoid, and of order 1.5 from
+    // 5e-4 to 2.5e-4).
+    let errors: Vec<f64> = [2.5e-4, 1.25e-4, 6.25e-5]
+        .iter()
+        .map(|&h| {
+            let r = run(Scheme::Spec(IntegratorSpec::GeneralizedAlpha {
+                step: h,
+                rho_inf: 0.8,
+            }));
+            max_diff(&r, &reference).1
+        })
+        .collect();
+    eprintln!(
+        "split generalized-α 0.8, tip errors at h = 2.5e-4, 1.25e-4, 6.25e-5 s: {}",
+        sci(&errors)
+    );
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 2.0).abs() < 0.3, "order {order} ({errors:?})");
+    }
+}
+
+/// The full model with an implicit spec through `Body::simulate` is the integrator on the
+/// generated `FullOde`, bit for bit.
+#[test]
+fn full_model_runs_the_implicit_specs_through_simulate() {
+    use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/slew.toml")).unwrap();
+    let scene = Scene::from_toml_str(&text, "scenes/slew.toml").unwrap();
+    let body = quasiflex_bodies::planar_beam::PlanarBeam;
+    let t_out: Vec<f64> = (1..=50).map(|i| 0.02 * i as f64).collect();
+    let spec = IntegratorSpec::GeneralizedAlpha {
+        step: 5e-3,
+        rho_inf: 0.5,
+    };
+    let got = simulate(&body, ModelKind::Full, Scheme::Spec(spec), &scene, &t_out);
+    let mut ode =
+        FullOde::<_, LoadSet, 7, 7, 14>::new(body, scene.load_set(&["torque", "push"]), None)
+            .unwrap();
+    let mut want = Vec::new();
+    GeneralizedAlpha::new(5e-3, 0.5)
+        .integrate(&mut ode, 0.0, SVector::zeros(), &t_out, |_, z| {
+            let tip: f64 = quasiflex_bodies::planar_beam::PHI_TIP
+                .iter()
+                .zip(z.iter().skip(3))
+                .map(|(p, q)| p * q)
+                .sum();
+            want.push((z[2], tip));
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    assert_eq!(got.len(), want.len());
+    let (dt, dd) = max_diff(&got, &want);
+    assert!(dt == 0.0 && dd < 1e-18, "{dt:e} {dd:e}");
+}
