@@ -56,6 +56,8 @@ fn highest_mode<const NQ: usize>(
     (w2.sqrt(), SVector::from_column_slice(v.as_slice()))
 }
 
+type Trajectory<const N: usize> = Result<Vec<SVector<f64, N>>, IntegrateError>;
+
 /// States at `steps` equal steps of `h` (every step observed), or the integrator's error.
 fn run<M: FullModel<NQ, NQ>, const NQ: usize, const N: usize>(
     model: M,
@@ -64,7 +66,7 @@ fn run<M: FullModel<NQ, NQ>, const NQ: usize, const N: usize>(
     h: f64,
     steps: usize,
     integ: &impl Integrator,
-) -> Result<Vec<SVector<f64, N>>, IntegrateError> {
+) -> Trajectory<N> {
     let mut ode = FullOde::<M, LoadSet, NQ, NQ, N>::new(model, loads, None).unwrap();
     let t_out: Vec<f64> = (1..=steps).map(|i| i as f64 * h).collect();
     let mut out = vec![z0];
@@ -143,10 +145,7 @@ fn rk4_boundary_and_implicit_stability<M, const NQ: usize, const N: usize>(
     let trapezoidal = GeneralizedAlpha::trapezoidal(h);
     let alpha = GeneralizedAlpha::new(h, 0.8);
     let exp = ExpRk4::new(h);
-    let schemes: [(
-        &str,
-        &dyn Fn() -> Result<Vec<SVector<f64, N>>, IntegrateError>,
-    ); 3] = [
+    let schemes: [(&str, &dyn Fn() -> Trajectory<N>); 3] = [
         ("trapezoidal", &|| {
             run::<M, NQ, N>(model, zero_loads(n_loads), z0, h, 200, &trapezoidal)
         }),
@@ -163,7 +162,8 @@ fn rk4_boundary_and_implicit_stability<M, const NQ: usize, const N: usize>(
             .iter()
             .map(|z| energy(&model, z) / e0)
             .fold(0.0_f64, f64::max);
-        eprintln!("{name} {scheme} at h = {h:.3e} s: largest E/E0 = {worst:.9}");
+        let last = energy(&model, zs.last().unwrap()) / e0;
+        eprintln!("{name} {scheme} at h = {h:.3e} s: largest E/E0 = {worst:.12}, last {last:.6e}");
         assert!(
             worst <= 1.0 + 1e-6,
             "{name} {scheme}: energy grew to {worst} E0"
@@ -367,10 +367,9 @@ fn trapezoidal_slew_at_100x_rk4_limit_agrees_with_dormand_prince_at_order_2() {
     let loads = || scene.load_set(&m::LOAD_NAMES);
     let z0 = SVector::<f64, 38>::zeros(); // at rest, undeformed, as the scene says
     assert!(scene.initial.theta == 0.0 && scene.initial.omega == 0.0);
-    let go = |integ: &dyn Fn(
-        &mut FullOde<m::Model, LoadSet, 19, 19, 38>,
-        &mut Vec<SVector<f64, 38>>,
-    )| {
+    type Ode = FullOde<m::Model, LoadSet, 19, 19, 38>;
+    type Z = SVector<f64, 38>;
+    let go = |integ: &dyn Fn(&mut Ode, &mut Vec<Z>)| {
         let mut ode =
             FullOde::<m::Model, LoadSet, 19, 19, 38>::new(m::Model, loads(), None).unwrap();
         let mut out = Vec::new();

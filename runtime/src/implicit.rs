@@ -195,7 +195,7 @@ impl GeneralizedAlpha {
         work: &mut Work<N>,
         stats: &mut Stats,
         mut trace: Option<&mut Vec<f64>>,
-    ) -> Result<(SVector<f64, N>, SVector<f64, N>, SVector<f64, N>), IntegrateError> {
+    ) -> Result<State<N>, IntegrateError> {
         let p = AlphaParameters::new(self.rho_inf);
         let nw = &self.newton;
         let c = p.alpha_m / (h * p.gamma);
@@ -276,6 +276,9 @@ impl GeneralizedAlpha {
         Ok((z1, zd1, f1))
     }
 }
+
+/// `(z, ż, F)` at one step end.
+type State<const N: usize> = (SVector<f64, N>, SVector<f64, N>, SVector<f64, N>);
 
 /// The Jacobian and the factored iteration matrix kept between steps.
 struct Work<const N: usize> {
