@@ -20,7 +20,8 @@ use std::ops::ControlFlow;
 /// model (RK4 zero order + trapezoidal first order, [`crate::split`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Scheme {
-    /// RK4, Dormand–Prince or exponential RK4, as in a scene file.
+    /// RK4, Dormand–Prince, exponential RK4, trapezoidal or generalized-α, as in a scene file
+    /// (the perturbation model runs the implicit two split, [`crate::split`]).
     Spec(IntegratorSpec),
     /// [`SplitTrapezoid`] with largest step `h`, s (perturbation model only).
     Split {
