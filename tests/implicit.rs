@@ -552,3 +552,40 @@ fn full_model_runs_the_implicit_specs_through_simulate() {
     let (dt, dd) = max_diff(&got, &want);
     assert!(dt == 0.0 && dd < 1e-18, "{dt:e} {dd:e}");
 }
+
+/// The rigid model has no generated Jacobian of its own (the zero-order ODE): the implicit
+/// schemes fall back to central differences and still converge at order 2 (slew, 2 s).
+#[test]
+fn rigid_model_runs_the_implicit_specs_on_differences() {
+    use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/slew.toml")).unwrap();
+    let scene = Scene::from_toml_str(&text, "scenes/slew.toml").unwrap();
+    let body = quasiflex_bodies::planar_beam::PlanarBeam;
+    let t_out: Vec<f64> = (1..=20).map(|i| 0.1 * i as f64).collect();
+    let run = |scheme| simulate(&body, ModelKind::Rigid, scheme, &scene, &t_out);
+    let reference = run(Scheme::Spec(IntegratorSpec::Dopri5 {
+        rtol: 1e-12,
+        atol: 1e-15,
+        h_max: None,
+        max_steps: None,
+    }));
+    let errors: Vec<f64> = [2e-2, 1e-2, 5e-3]
+        .iter()
+        .map(|&h| {
+            max_diff(
+                &run(Scheme::Spec(IntegratorSpec::Trapezoidal { step: h })),
+                &reference,
+            )
+            .0
+        })
+        .collect();
+    eprintln!(
+        "rigid slew, trapezoidal θ errors at h = 2e-2, 1e-2, 5e-3 s: {}",
+        sci(&errors)
+    );
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        assert!((order - 2.0).abs() < 0.3, "order {order} ({errors:?})");
+    }
+}

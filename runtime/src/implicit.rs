@@ -210,7 +210,11 @@ impl GeneralizedAlpha {
         }
         // Stretches' steps differ by round-off between output intervals: such a `c` keeps the
         // factored matrix (modified Newton converges all the same).
-        if work.lu.as_ref().is_none_or(|(_, c0)| (c0 - c).abs() > 1e-9 * c) {
+        if work
+            .lu
+            .as_ref()
+            .is_none_or(|(_, c0)| (c0 - c).abs() > 1e-9 * c)
+        {
             work.factor(c, p.alpha_f, t1, stats)?;
         }
         let mut f1 = SVector::<f64, N>::zeros();
