@@ -13,7 +13,7 @@ use crate::model::{
 use crate::ode::{IntegrateError, Integrator, Outcome, Stats};
 use crate::prescribed::{PrescribedFullOde, PrescribedPerturbationOde, Prescription};
 use crate::scene::{IntegratorSpec, ModelKind};
-use crate::split::SplitTrapezoid;
+use crate::split::{SplitGeneralizedAlpha, SplitTrapezoid};
 use nalgebra::SVector;
 use std::ops::ControlFlow;
 
@@ -21,7 +21,8 @@ use std::ops::ControlFlow;
 /// model (RK4 zero order + trapezoidal first order, [`crate::split`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Scheme {
-    /// RK4, Dormand–Prince or exponential RK4, as in a scene file.
+    /// RK4, Dormand–Prince, exponential RK4, trapezoidal or generalized-α, as in a scene file
+    /// (the perturbation model runs the implicit two split, [`crate::split`]).
     Spec(IntegratorSpec),
     /// [`SplitTrapezoid`] with largest step `h`, s (perturbation model only).
     Split {
@@ -319,6 +320,18 @@ where
         observe_total(&body, t, (&y0, &x0, &y1, &x1), Some(validity), observer)
     };
     let o = match run.scheme {
+        // The implicit schemes run split: the first order is linear, one solve per step.
+        Scheme::Spec(IntegratorSpec::Trapezoidal { step }) => {
+            ode.integrate_split::<N1, _>(SplitTrapezoid { h: step }, 0.0, z0, run.t_out, record)?
+        }
+        Scheme::Spec(IntegratorSpec::GeneralizedAlpha { step, rho_inf }) => ode
+            .integrate_split_alpha::<N1, _>(
+                SplitGeneralizedAlpha { h: step, rho_inf },
+                0.0,
+                z0,
+                run.t_out,
+                record,
+            )?,
         Scheme::Spec(spec) => spec.integrate(&mut ode, 0.0, z0, run.t_out, record)?,
         Scheme::Split { h } => {
             ode.integrate_split::<N1, _>(SplitTrapezoid { h }, 0.0, z0, run.t_out, record)?
