@@ -441,6 +441,7 @@ fn simulate(
             y: &y,
             x: &x,
             t_out,
+            prescribed: Default::default(),
         },
         &mut |o: &quasiflex_runtime::Observation<'_>| {
             out.push((o.y[2], info.tip_deflection(o.y)));

@@ -23,9 +23,11 @@ fn registry_round_trips_and_variants_are_ordered() {
 
 #[test]
 fn length_is_the_beam_length() {
-    // Both shipped bodies are the same uniform 2 m beam, whatever the frame's origin.
+    // ℓ = √(12 I_c / m) is a uniform beam's length, whatever the frame's origin: the planar
+    // beams are 2 m, the spin-up beam 10 m.
     for b in REGISTRY.bodies() {
-        assert!((b.info().length - 2.0).abs() < 1e-12, "{}", b.info().name);
+        let want = if b.info().base == "spin_arm" { 10.0 } else { 2.0 };
+        assert!((b.info().length - want).abs() < 1e-12, "{}", b.info().name);
     }
 }
 
