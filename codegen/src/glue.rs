@@ -52,6 +52,88 @@ pub fn mode_shapes(body: &BodyIntegrals) -> (Vec<f64>, Vec<Vec<f64>>) {
         .unzip()
 }
 
+/// The mode slopes `∂φ/∂x` at the stations of [`mode_shapes`], `[station][mode]`.
+pub fn mode_slopes(body: &BodyIntegrals) -> Vec<Vec<f64>> {
+    let (a, b) = body.line;
+    (0..STATIONS)
+        .map(|s| body.modes.eval(a + (b - a) * s as f64 / (STATIONS - 1) as f64).dphi)
+        .collect()
+}
+
+/// `√λ_min(K, M_qq)`, rad/s: the lowest elastic frequency with the rigid motion held (THEORY
+/// 6.1's `ω1` in mean axes; the cantilever frequency for a root frame). Cholesky `M = L Lᵀ`,
+/// then cyclic Jacobi on `L⁻¹ K L⁻ᵀ` (symmetric, at most `MAX_MODES` square: no library
+/// needed). NaN if `M_qq` is not positive definite (the integrals refuse such a body first).
+pub fn first_frequency(body: &BodyIntegrals) -> f64 {
+    let n = body.n_modes;
+    if n == 0 {
+        return f64::INFINITY;
+    }
+    let (m, k) = (&body.m_qq, &body.k);
+    let mut l = vec![vec![0.0; n]; n];
+    for i in 0..n {
+        for j in 0..=i {
+            let s = m[i][j] - (0..j).map(|r| l[i][r] * l[j][r]).sum::<f64>();
+            if i == j {
+                if !(s > 0.0) {
+                    return f64::NAN;
+                }
+                l[i][i] = s.sqrt();
+            } else {
+                l[i][j] = s / l[j][j];
+            }
+        }
+    }
+    // X = L⁻¹ K (forward substitution per column), then A = X L⁻ᵀ, i.e. (L⁻¹ Xᵀ)ᵀ.
+    let lower_solve = |b: &[f64]| {
+        let mut x = vec![0.0; n];
+        for i in 0..n {
+            x[i] = (b[i] - (0..i).map(|r| l[i][r] * x[r]).sum::<f64>()) / l[i][i];
+        }
+        x
+    };
+    let cols: Vec<Vec<f64>> = (0..n)
+        .map(|c| lower_solve(&(0..n).map(|r| k[r][c]).collect::<Vec<_>>()))
+        .collect(); // cols[c][r] = (L⁻¹ K)[r][c]
+    let mut a: Vec<Vec<f64>> = (0..n)
+        .map(|r| lower_solve(&(0..n).map(|c| cols[c][r]).collect::<Vec<_>>()))
+        .collect(); // a[r] = L⁻¹ (row r of L⁻¹K)ᵀ = row r of L⁻¹ K L⁻ᵀ (symmetric)
+    for _sweep in 0..100 {
+        let off: f64 = (0..n)
+            .flat_map(|i| (0..n).filter(move |&j| j != i).map(move |j| (i, j)))
+            .map(|(i, j)| a[i][j] * a[i][j])
+            .sum();
+        let diag: f64 = (0..n).map(|i| a[i][i] * a[i][i]).sum();
+        if off <= 1e-30 * diag {
+            break;
+        }
+        for p in 0..n {
+            for q in p + 1..n {
+                if a[p][q] == 0.0 {
+                    continue;
+                }
+                let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+                // The smaller root of t² + 2θt − 1 = 0 zeroes a[p][q] (stable rotation).
+                let sign = if theta >= 0.0 { 1.0 } else { -1.0 };
+                let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
+                let c = 1.0 / (t * t + 1.0).sqrt();
+                let s = t * c;
+                for r in 0..n {
+                    let (arp, arq) = (a[r][p], a[r][q]);
+                    a[r][p] = c * arp - s * arq;
+                    a[r][q] = s * arp + c * arq;
+                }
+                for r in 0..n {
+                    let (apr, aqr) = (a[p][r], a[q][r]);
+                    a[p][r] = c * apr - s * aqr;
+                    a[q][r] = s * apr + c * aqr;
+                }
+            }
+        }
+    }
+    (0..n).map(|i| a[i][i]).fold(f64::INFINITY, f64::min).sqrt()
+}
+
 /// Emits the glue of a planar body with `body.n_modes` modes and `loads` loads.
 pub fn emit_planar_glue(
     module: &mut RustModule,
@@ -77,6 +159,8 @@ pub fn emit_planar_glue(
         .collect();
     let (stations, shapes) = mode_shapes(body);
     let flat: Vec<f64> = shapes.concat();
+    let slopes = float_lits("MODE_SLOPES", &mode_slopes(body).concat())?;
+    let omega1 = float_lits("FIRST_FREQUENCY", &[first_frequency(body)])?.remove(0);
     let st_l = lit(stations.len());
     let flat_l = lit(flat.len());
     let stations = float_lits("STATIONS", &stations)?;
@@ -98,6 +182,10 @@ pub fn emit_planar_glue(
         pub const STATIONS: [f64; #st_l] = [#(#stations),*];
         /// Mode shapes at [`STATIONS`], row-major: `N_MODES` values per station.
         pub const MODE_SHAPES: [f64; #flat_l] = [#(#flat),*];
+        /// Mode slopes `∂φ/∂x` at [`STATIONS`], laid out as [`MODE_SHAPES`].
+        pub const MODE_SLOPES: [f64; #flat_l] = [#(#slopes),*];
+        /// Lowest elastic frequency with the rigid motion held, `√λ_min(K, M_qq)`, rad/s.
+        pub const FIRST_FREQUENCY: f64 = #omega1;
         /// What this body declares, for the runtime and the command line.
         pub const INFO: #rt::BodyInfo = #rt::BodyInfo {
             name: #module_name,
@@ -115,6 +203,9 @@ pub fn emit_planar_glue(
             stations: &STATIONS,
             mode_shapes: &MODE_SHAPES,
             tip_modes: &PHI_TIP,
+            mode_slopes: &MODE_SLOPES,
+            first_frequency: FIRST_FREQUENCY,
+            stiffening: false,
         };
 
         /// The body in quasi-coordinates `y = (Rx, Ry, θ, q)`, `x = (Vx, Vy, ω, p)`: full,
@@ -294,12 +385,13 @@ pub fn emit_planar_glue(
                 y1: &#sv<f64, #nq_l>,
                 x1: &#sv<f64, #nq_l>,
             ) -> #rt::ValiditySample {
-                let tip: f64 = PHI_TIP.iter().zip(y1.iter().skip(3)).map(|(phi, q)| phi * q).sum();
+                let (deflection, slope) = INFO.deformation(&y1.as_slice()[3..]);
                 #rt::ValiditySample {
                     omega0: x0[2].abs(),
                     omega1: x1[2].abs(),
                     rotation1: y1[2].abs(),
-                    deflection_ratio: tip.abs() / LENGTH,
+                    deflection_ratio: deflection / LENGTH,
+                    slope,
                 }
             }
         }
@@ -331,14 +423,14 @@ pub fn emit_planar_glue(
             ) -> Result<#rt::RunOutcome, #rt::SimulateError> {
                 match run.model {
                     #rt::ModelKind::Full => {
-                        #rt::simulate::full::<Self, #nq_l, #nq_l, #nf_l>(*self, #nl_l, run, observer)
+                        #rt::simulate::full::<Self, #nq_l, #nq_l, #nf_l>(*self, &INFO, #nl_l, run, observer)
                     }
                     #rt::ModelKind::Rigid => #rt::simulate::rigid::<Self, 3, 3, 6, #nq_l, #nq_l, #nq_l, #nq_l>(
                         *self, #nl_l, run, observer,
                     ),
                     #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
                         Self, 3, 3, #nq_l, #nq_l, #nq_l, #nq_l, #np_l, #nf_l,
-                    >(*self, #nl_l, run, observer),
+                    >(*self, &INFO, #nl_l, run, observer),
                 }
             }
             fn state_energy(&self, y: &[f64], x: &[f64]) -> f64 {
@@ -423,6 +515,30 @@ mod tests {
                         "{name}: |φ(end)| = {v}, {end}"
                     );
                 }
+            }
+        }
+    }
+
+    /// `ω1` against closed forms: the uniform free-free beam's `(4.7300)² √(EI/(ρA L⁴))` in
+    /// mean axes, and the clamped-free `(1.8751)² √(EI/(ρA L⁴))` for the end-origin beam (its
+    /// polynomial Ritz basis is the cantilever's, an upper bound within 1e-4 at 4 functions);
+    /// the slopes are the derivatives of the tabulated shapes (central differences).
+    #[test]
+    fn first_frequency_and_slopes() {
+        let scale = (700.0_f64 / (2.7 * 16.0)).sqrt();
+        let free = 4.730_040_744_862_704_f64.powi(2) * scale;
+        let clamped = 1.875_104_068_711_961_f64.powi(2) * scale;
+        let w = first_frequency(&integrated("planar_beam", None));
+        assert!((w / free - 1.0).abs() < 1e-8, "{w} vs {free}");
+        let w = first_frequency(&integrated("planar_beam_end", None));
+        assert!(w >= clamped && w / clamped - 1.0 < 1e-4, "{w} vs {clamped}");
+        let ints = integrated("planar_beam_end", None);
+        let (x, phi) = mode_shapes(&ints);
+        let dphi = mode_slopes(&ints);
+        for s in 1..STATIONS - 1 {
+            for m in 0..ints.n_modes {
+                let fd = (phi[s + 1][m] - phi[s - 1][m]) / (x[s + 1] - x[s - 1]);
+                assert!((fd - dphi[s][m]).abs() < 2e-2 * (1.0 + dphi[s][m].abs()), "{fd} vs {}", dphi[s][m]);
             }
         }
     }

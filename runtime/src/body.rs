@@ -54,6 +54,16 @@ pub struct BodyInfo {
     pub mode_shapes: &'static [f64],
     /// Mode values at the line's end: tip deflection `= tip_modes · q`.
     pub tip_modes: &'static [f64],
+    /// Mode slopes `∂φ/∂x` at `stations`, row-major like `mode_shapes` (THEORY 6.2: the linear
+    /// field is valid while `|∂u/∂x| ≪ 1`).
+    pub mode_slopes: &'static [f64],
+    /// Lowest elastic frequency with the rigid motion held, rad/s: `√λ_min(K, M_qq)` (the
+    /// free–free frequency in mean axes, the cantilever one in a root frame). The spin rule of
+    /// THEORY 6.1 compares the spin with it.
+    pub first_frequency: f64,
+    /// Whether the body was generated with geometric stiffening (THEORY 6.1, G1); without it the
+    /// spin rule applies.
+    pub stiffening: bool,
 }
 
 impl BodyInfo {
@@ -69,6 +79,21 @@ impl BodyInfo {
             .zip(self.modal(y))
             .map(|(phi, q)| phi * q)
             .sum()
+    }
+
+    /// `(max |Φ q|, max |Φ' q|)` over the stations for the elastic coordinates `q` (one per
+    /// mode): the largest deflection, m, and slope of the linear deformation field (THEORY 6.2).
+    /// NaN if any entry is NaN, so that a bad state never reads as small.
+    pub fn deformation(&self, q: &[f64]) -> (f64, f64) {
+        let n = self.n_modes.max(1);
+        let max_over = |table: &[f64]| {
+            table
+                .chunks_exact(n)
+                .take(self.stations.len())
+                .map(|row| row.iter().zip(q).map(|(phi, q)| phi * q).sum::<f64>().abs())
+                .fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v) })
+        };
+        (max_over(self.mode_shapes), max_over(self.mode_slopes))
     }
 
     /// Deflection `Φ(X_s) q` at every station of [`BodyInfo::stations`], m.

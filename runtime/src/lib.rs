@@ -11,8 +11,9 @@
 //! * the object-safe view of a generated body ([`body`]: its declared names, sizes and shapes,
 //!   the registry a build script writes, and [`include_bodies!`]) and one run of a scene on it
 //!   behind an interface without const sizes ([`simulate`]);
-//! * load profiles ([`loads`]), monitors of conservation and validity ([`monitor`], THEORY 6.2, 7)
-//!   and the scene file types ([`scene`]).
+//! * load profiles ([`loads`]), monitors of conservation and validity ([`monitor`], THEORY 6.2, 7),
+//!   the spectral monitor of the frozen first-order system ([`spectral`], 6.1), re-linearisation
+//!   of a perturbation run ([`simulate`], 6.2) and the scene file types ([`scene`]).
 //!
 //! Must not touch: any particular body (bodies reach the runtime only through the traits) or the
 //! symbolic engine (`quasiflex-codegen`); generated code depends on this crate, never the reverse.
@@ -30,6 +31,7 @@ pub mod monitor;
 pub mod ode;
 pub mod scene;
 pub mod simulate;
+pub mod spectral;
 pub mod split;
 
 /// The linear algebra generated code is written in, re-exported so that a generated module
@@ -45,7 +47,10 @@ pub use model::{
     FirstOrderModel, FullModel, Momentum, OperatingPoint, PerturbationParts, Reconstruct,
     ValiditySample, ZeroOrderModel,
 };
-pub use monitor::{ConservationMonitor, Drift, ValidityMonitor, ValidityThresholds, Violation};
+pub use monitor::{
+    ConservationMonitor, Drift, ValidityAction, ValidityMonitor, ValidityReason, ValidityThresholds,
+    Violation,
+};
 pub use ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Rk4, Stats};
 pub use scene::{IntegratorSpec, ModelKind, Scene, SceneError};
 pub use simulate::{Observation, Observer, Run, RunOutcome, Scheme, SimulateError};

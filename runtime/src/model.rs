@@ -219,6 +219,8 @@ pub struct ValiditySample {
     pub rotation1: f64,
     /// `max |Φ q1| / ℓ` over the body, with `ℓ` a characteristic body length; dimensionless.
     pub deflection_ratio: f64,
+    /// `max |∂u/∂x|` of the deformation `u = Φ q1` over the body, rad (small-slope limit).
+    pub slope: f64,
 }
 
 /// How a perturbation model combines its parts and splits a full state (THEORY P12, 4.6).

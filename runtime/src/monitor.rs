@@ -94,12 +94,44 @@ impl ConservationMonitor {
     }
 }
 
-/// Thresholds beyond which the first-order model is no longer trusted (THEORY 6.2). The
-/// defaults (10 % rate ratio, 0.1 rad, 5 % of the body length) are where neglected
-/// second-order terms reach about 1 % to 10 % of retained ones.
+/// What a run does when a validity measure passes its bound (THEORY 6.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValidityAction {
+    /// Carry on; each crossing is reported once, with its time and measure.
+    #[default]
+    Warn,
+    /// End the run with [`crate::SimulateError::Validity`] at the first crossing.
+    Stop,
+    /// Perturbation model: when `|ω1|/|ω0|` or `|θ1|` passes its bound, restart the zero-order
+    /// motion from the total rigid state (THEORY 6.2); the other measures warn.
+    Relinearise,
+}
+
+/// The validity policy of a run (a scene's `[validity]` table): thresholds beyond which the
+/// linear models are no longer trusted (THEORY 6.1–6.2) and what to do then.
+///
+/// Defaults: rate ratio 10 %, 0.1 rad, 5 % of the body length and slope 0.1 are where the
+/// neglected second-order terms (products of first-order quantities, `sin θ1 − θ1`, the
+/// nonlinear strain `½ w'²` against `w'`) reach about 1 % to 10 % of the retained ones.
+///
+/// The spin rule (bodies generated without geometric stiffening): in mean axes the first
+/// elastic frequency is `ω² = ω1² − Ω²` without the stiffening and `ω1² + (k − 1) Ω²` with it
+/// (THEORY 6.1, `k ≈ 3.05` for a uniform beam), so a quasi-static deflection is off by the
+/// factor `(1 + (k − 1) r) / (1 − r) ≈ 1 + k r` with `r = Ω²/ω1²`: `r = 0.03` is a 10 % error,
+/// the default bound (0.1 would already be 33 %; the root-frame example of 6.1 diverges at
+/// `r ≈ 0.06` of its free–free `ω1`, which is `r ≈ 0.16` of the cantilever `ω1` the rule
+/// uses there).
+///
+/// The spectral monitor reports an eigenvalue of the frozen-coefficient first-order system
+/// (other than the rigid-body ones) with `Re λ > growth_rate`; the default 1e-2 1/s is an
+/// e-folding time of 100 s, far above the rounding of the eigenvalues of a stiff body
+/// (`~1e-8 |λ|max`) and below any growth a run of minutes would notice.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValidityThresholds {
+    /// What to do at a crossing.
+    pub action: ValidityAction,
     /// Largest `|ω1| / max(|ω0|, omega_ref)`.
     pub rate_ratio: f64,
     /// Floor of `|ω0|` in the rate ratio, rad/s: the rigid rates of interest, so that a body at
@@ -107,17 +139,46 @@ pub struct ValidityThresholds {
     pub omega_ref: f64,
     /// Largest `|π1|` (planar `|θ1|`), rad.
     pub rotation: f64,
-    /// Largest `max |Φ q1| / ℓ`.
+    /// Largest `max |Φ q| / ℓ`.
     pub deflection_ratio: f64,
+    /// Largest `max |∂u/∂x|`, rad.
+    pub slope: f64,
+    /// Largest `Ω² / ω1²` for a body without geometric stiffening (THEORY 6.1).
+    pub spin_ratio: f64,
+    /// Largest real part of an elastic eigenvalue of the frozen-coefficient first-order
+    /// system, 1/s (the spectral monitor's tolerance).
+    pub growth_rate: f64,
+    /// Time between spectra, s: the spectrum is taken at the first output time at or after
+    /// each multiple (the size measures are checked at every output time).
+    pub spectral_interval: f64,
 }
 
 impl Default for ValidityThresholds {
     fn default() -> Self {
         Self {
+            action: ValidityAction::Warn,
             rate_ratio: 0.1,
             omega_ref: 1e-3,
             rotation: 0.1,
             deflection_ratio: 0.05,
+            slope: 0.1,
+            spin_ratio: 0.03,
+            growth_rate: 1e-2,
+            spectral_interval: 0.1,
+        }
+    }
+}
+
+impl ValidityThresholds {
+    /// The restart measure a relinearising run acts on, if `s` passes its bound: `|θ1|` or the
+    /// rate ratio (the size measures re-linearisation resets; a deflection it keeps).
+    pub fn restart_reason(&self, s: &ValiditySample) -> Option<ValidityReason> {
+        if s.rotation1 > self.rotation {
+            Some(ValidityReason::Rotation)
+        } else if s.omega1 / s.omega0.max(self.omega_ref) > self.rate_ratio {
+            Some(ValidityReason::RateRatio)
+        } else {
+            None
         }
     }
 }
@@ -130,8 +191,18 @@ pub enum ValidityReason {
     RateRatio,
     /// `|π1|` too large.
     Rotation,
-    /// `max |Φ q1| / ℓ` too large.
+    /// `max |Φ q| / ℓ` too large.
     Deflection,
+    /// `max |∂u/∂x|` too large.
+    Slope,
+    /// `Ω² / ω1²` too large for a body without geometric stiffening.
+    Spin,
+    /// An elastic eigenvalue of the frozen first-order system with `Re λ > growth_rate`; `mode`
+    /// is the elastic coordinate that carries it (largest modal component of its eigenvector).
+    Growth {
+        /// Index of the carrying mode (`q_mode`).
+        mode: usize,
+    },
 }
 
 /// The first crossing of one threshold.
@@ -141,7 +212,7 @@ pub struct Violation {
     pub t: f64,
     /// Which condition.
     pub reason: ValidityReason,
-    /// The measured value.
+    /// The measured value (`Re λ` for [`ValidityReason::Growth`], 1/s).
     pub value: f64,
     /// The threshold.
     pub threshold: f64,
@@ -149,77 +220,132 @@ pub struct Violation {
 
 impl fmt::Display for Violation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let what = match self.reason {
-            ValidityReason::RateRatio => "|ω1|/|ω0|",
-            ValidityReason::Rotation => "|θ1| (rad)",
-            ValidityReason::Deflection => "max|Φq1|/ℓ",
+        let (t, v, th) = (self.t, self.value, self.threshold);
+        let first = |f: &mut fmt::Formatter<'_>, what: &str| {
+            write!(
+                f,
+                "first-order model invalid at t = {t} s: {what} = {v:.3e} exceeds {th:.3e}"
+            )
         };
-        write!(
-            f,
-            "first-order model invalid at t = {} s: {what} = {:.3e} exceeds {:.3e}",
-            self.t, self.value, self.threshold
-        )
+        let field = |f: &mut fmt::Formatter<'_>, what: &str| {
+            write!(
+                f,
+                "linear deformation field invalid at t = {t} s: {what} = {v:.3e} exceeds {th:.3e}"
+            )
+        };
+        match self.reason {
+            ValidityReason::RateRatio => first(f, "|ω1|/|ω0|"),
+            ValidityReason::Rotation => first(f, "|θ1| (rad)"),
+            ValidityReason::Deflection => field(f, "max|Φq|/ℓ"),
+            ValidityReason::Slope => field(f, "max|∂u/∂x|"),
+            ValidityReason::Spin => write!(
+                f,
+                "spin too fast for a body without geometric stiffening at t = {t} s: \
+                 Ω²/ω1² = {v:.3e} exceeds {th:.3e}"
+            ),
+            ValidityReason::Growth { mode } => write!(
+                f,
+                "first-order model unstable at t = {t} s: eigenvalue with Re λ = {v:.4e} 1/s \
+                 (tolerance {th:.1e}), carried by mode q_{mode}"
+            ),
+        }
     }
 }
 
-/// Checks the validity measures of the first-order motion and records the first crossing of
-/// each threshold.
+/// Checks the validity measures of a run and records the first crossing of each threshold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ValidityMonitor {
     /// Thresholds in use.
     pub thresholds: ValidityThresholds,
+    /// `ω1` of the spin rule, rad/s; `None`: no spin rule (a body with geometric stiffening).
+    pub spin_frequency: Option<f64>,
     violations: Vec<Violation>,
     worst: [f64; 3],
 }
 
 impl ValidityMonitor {
-    /// A monitor with the given thresholds.
+    /// A monitor with the given thresholds (no spin rule).
     pub fn new(thresholds: ValidityThresholds) -> Self {
         Self {
             thresholds,
+            spin_frequency: None,
             violations: Vec::new(),
             worst: [0.0; 3],
         }
     }
 
+    /// The monitor a body's runs use: with the spin rule against `first_frequency` unless the
+    /// body was generated with geometric stiffening.
+    pub fn for_body(thresholds: ValidityThresholds, info: &crate::BodyInfo) -> Self {
+        Self {
+            spin_frequency: (!info.stiffening).then_some(info.first_frequency),
+            ..Self::new(thresholds)
+        }
+    }
+
+    fn report(&mut self, v: Violation) -> Option<Violation> {
+        let bad = v.value.is_nan() || v.value > v.threshold;
+        (bad && !self.violations.iter().any(|o| o.reason == v.reason)).then(|| {
+            self.violations.push(v);
+            v
+        })
+    }
+
     /// Record `s` at `t`; returns the violations that are new at this call (each reason is
-    /// reported once, at its first crossing).
+    /// reported once, at its first crossing). A relinearising run acts on the rate ratio and
+    /// `|θ1|` itself ([`ValidityThresholds::restart_reason`]), so they are not reported then.
     pub fn observe(&mut self, t: f64, s: &ValiditySample) -> Vec<Violation> {
         let th = self.thresholds;
-        let measured = [
-            (
-                ValidityReason::RateRatio,
-                s.omega1 / s.omega0.max(th.omega_ref),
-                th.rate_ratio,
-            ),
-            (ValidityReason::Rotation, s.rotation1, th.rotation),
+        let mut measured = vec![
             (
                 ValidityReason::Deflection,
                 s.deflection_ratio,
                 th.deflection_ratio,
             ),
+            (ValidityReason::Slope, s.slope, th.slope),
         ];
-        let mut new = Vec::new();
-        for (i, (reason, value, threshold)) in measured.into_iter().enumerate() {
+        if th.action != ValidityAction::Relinearise {
+            measured.push((
+                ValidityReason::RateRatio,
+                s.omega1 / s.omega0.max(th.omega_ref),
+                th.rate_ratio,
+            ));
+            measured.push((ValidityReason::Rotation, s.rotation1, th.rotation));
+        }
+        if let Some(w1) = self.spin_frequency {
+            measured.push((ValidityReason::Spin, (s.omega0 / w1).powi(2), th.spin_ratio));
+        }
+        let worst = [
+            s.omega1 / s.omega0.max(th.omega_ref),
+            s.rotation1,
+            s.deflection_ratio,
+        ];
+        for (w, v) in self.worst.iter_mut().zip(worst) {
             // NaN counts as a violation: an invalid state is never silently valid.
-            self.worst[i] = if value.is_nan() {
-                f64::NAN
-            } else {
-                self.worst[i].max(value)
-            };
-            let bad = value.is_nan() || value > threshold;
-            if bad && !self.violations.iter().any(|v| v.reason == reason) {
-                let v = Violation {
+            *w = if v.is_nan() { f64::NAN } else { w.max(v) };
+        }
+        measured
+            .into_iter()
+            .filter_map(|(reason, value, threshold)| {
+                self.report(Violation {
                     t,
                     reason,
                     value,
                     threshold,
-                };
-                self.violations.push(v);
-                new.push(v);
-            }
-        }
-        new
+                })
+            })
+            .collect()
+    }
+
+    /// Record an unstable elastic eigenvalue (growth rate `rate`, 1/s, carried by `mode`) of
+    /// the spectrum taken at `t`; returns the violation if it is new (once per mode).
+    pub fn observe_growth(&mut self, t: f64, rate: f64, mode: usize) -> Option<Violation> {
+        self.report(Violation {
+            t,
+            reason: ValidityReason::Growth { mode },
+            value: rate,
+            threshold: self.thresholds.growth_rate,
+        })
     }
 
     /// All first crossings so far, in time order.
@@ -270,6 +396,7 @@ mod tests {
             omega1: 0.01,
             rotation1: 0.01,
             deflection_ratio: 0.001,
+            slope: 0.001,
         };
         assert!(m.observe(0.0, &ok).is_empty());
         let bad = ValiditySample { omega1: 0.2, ..ok };

@@ -189,7 +189,8 @@ pub struct Scene {
     /// Load profiles keyed by the body's load names; loads not listed are zero.
     #[serde(default)]
     pub loads: BTreeMap<String, LoadProfile>,
-    /// Validity thresholds for the perturbation model (defaults of [`ValidityThresholds`]).
+    /// Validity monitors: thresholds, spectral tolerance and interval, and the action at a
+    /// crossing (`warn`, `stop`, `relinearise`; defaults of [`ValidityThresholds`]).
     #[serde(default)]
     pub validity: ValidityThresholds,
     /// Where each key sits in the source text, so that [`Scene::validate`] (which runs after
@@ -606,6 +607,7 @@ fn expected(key: &str) -> Option<&'static str> {
         "frequency" => "the frequency in Hz, e.g. `frequency = 0.5`",
         "period" => "the length of the pulse in s, e.g. `period = 4.0`",
         "points" => "a list of `[t, u]` pairs, e.g. `points = [[0.0, 0.0], [1.0, 2.0]]`",
+        "action" => "`\"warn\"`, `\"stop\"` or `\"relinearise\"`, e.g. `action = \"stop\"`",
         _ => return None,
     })
 }
@@ -904,9 +906,17 @@ impl Scene {
             ("validity.omega_ref", v.omega_ref),
             ("validity.rotation", v.rotation),
             ("validity.deflection_ratio", v.deflection_ratio),
+            ("validity.slope", v.slope),
+            ("validity.spin_ratio", v.spin_ratio),
+            ("validity.growth_rate", v.growth_rate),
         ] {
             positive(key, x, "a threshold")?;
         }
+        positive(
+            "validity.spectral_interval",
+            v.spectral_interval,
+            "the time between spectra in s, e.g. 0.1",
+        )?;
         Ok(())
     }
 

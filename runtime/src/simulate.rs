@@ -5,15 +5,20 @@
 //! The functions here are generic over every size; a generated body's [`crate::Body::simulate`]
 //! calls them with its concrete sizes (the generator knows them, stable Rust cannot derive them).
 
+use crate::body::{BodyInfo, MotionKind};
 use crate::driver::{DriverError, FullOde, PerturbationOde, RigidOde};
-use crate::loads::LoadSet;
+use crate::linalg::Factorization;
+use crate::loads::{LoadSet, Loads};
 use crate::model::{
-    FirstOrderModel, FullModel, PerturbationParts, Reconstruct, ValiditySample, ZeroOrderModel,
+    FirstOrderModel, FullModel, OperatingPoint, PerturbationParts, Reconstruct, ValiditySample,
+    ZeroOrderModel,
 };
+use crate::monitor::{ValidityAction, ValidityMonitor, ValidityThresholds, Violation};
 use crate::ode::{IntegrateError, Integrator, Outcome, Stats};
 use crate::scene::{IntegratorSpec, ModelKind};
+use crate::spectral::{self, Layout};
 use crate::split::SplitTrapezoid;
-use nalgebra::SVector;
+use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use std::ops::ControlFlow;
 
 /// How a run is integrated: a scene's integrator, or the split scheme of the perturbation
@@ -45,6 +50,9 @@ pub struct Run<'a> {
     pub x: &'a [f64],
     /// Output times.
     pub t_out: &'a [f64],
+    /// The validity monitors' thresholds and what to do at a crossing (a scene's
+    /// `[validity]`; THEORY 6.1–6.2).
+    pub validity: ValidityThresholds,
 }
 
 /// The motion at one output time, in the full model's coordinates.
@@ -74,6 +82,10 @@ pub struct RunOutcome {
     pub stopped: bool,
     /// What the run ignored of its input (e.g. a rigid run's initial deformation).
     pub warnings: Vec<String>,
+    /// Validity crossings, each reason once at its first time (THEORY 6.1–6.2), in time order.
+    pub violations: Vec<Violation>,
+    /// Times at which a relinearising run restarted its zero-order motion, s.
+    pub restarts: Vec<f64>,
 }
 
 /// Why a run failed.
@@ -102,6 +114,114 @@ pub enum SimulateError {
     /// The scheme does not apply to the model.
     #[error("the split scheme applies to the perturbation model only, not the {0:?} model")]
     SchemeNotForModel(ModelKind),
+    /// A validity measure passed its bound and the scene's `[validity]` action is `stop`.
+    #[error("{violation} (stopped: the scene's [validity] action is \"stop\")")]
+    Validity {
+        /// Time of the crossing, s.
+        t: f64,
+        /// The crossing: measure, value and bound.
+        violation: Violation,
+    },
+    /// The integration failed after the model had left its validity: the failure is the
+    /// model's, not the integrator's.
+    #[error("{error}; but the model had left its validity before: {}", list(.violations))]
+    Invalidated {
+        /// The integration failure.
+        error: IntegrateError,
+        /// The earlier crossings.
+        violations: Vec<Violation>,
+    },
+}
+
+fn list(v: &[Violation]) -> String {
+    v.iter().map(Violation::to_string).collect::<Vec<_>>().join("; ")
+}
+
+/// The validity monitors of one run: size measures at every output time, the spectrum at
+/// [`ValidityThresholds::spectral_interval`], and the action at a crossing.
+struct Watch {
+    monitor: ValidityMonitor,
+    next_spectrum: f64,
+    stop: Option<Violation>,
+}
+
+impl Watch {
+    fn new(policy: ValidityThresholds, info: &BodyInfo) -> Self {
+        Self {
+            monitor: ValidityMonitor::for_body(policy, info),
+            next_spectrum: 0.0,
+            stop: None,
+        }
+    }
+
+    fn act(&mut self, new: impl IntoIterator<Item = Violation>) -> ControlFlow<()> {
+        for v in new {
+            if self.monitor.thresholds.action == ValidityAction::Stop && self.stop.is_none() {
+                self.stop = Some(v);
+            }
+        }
+        if self.stop.is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+
+    fn sizes(&mut self, t: f64, s: &ValiditySample) -> ControlFlow<()> {
+        let new = self.monitor.observe(t, s);
+        self.act(new)
+    }
+
+    /// Whether a spectrum is due at `t` (and schedule the next).
+    fn spectrum_due(&mut self, t: f64) -> bool {
+        let dt = self.monitor.thresholds.spectral_interval;
+        if t + 1e-9 * dt < self.next_spectrum {
+            return false;
+        }
+        self.next_spectrum = ((t / dt + 1e-9).floor() + 1.0) * dt;
+        true
+    }
+
+    fn growth(&mut self, t: f64, unstable: &[spectral::Eigen]) -> ControlFlow<()> {
+        let new: Vec<Violation> = unstable
+            .iter()
+            .filter_map(|e| {
+                self.monitor
+                    .observe_growth(t, e.value.re, e.mode.unwrap_or(0))
+            })
+            .collect();
+        self.act(new)
+    }
+
+    /// The run's result with the monitors' verdict.
+    fn finish<const N: usize>(
+        self,
+        result: Result<Outcome<N>, IntegrateError>,
+    ) -> Result<(Outcome<N>, Vec<Violation>), SimulateError> {
+        let violations = self.monitor.violations().to_vec();
+        match (result, self.stop) {
+            (_, Some(v)) => Err(SimulateError::Validity { t: v.t, violation: v }),
+            (Ok(o), None) => Ok((o, violations)),
+            (Err(error), None) if violations.is_empty() => Err(error.into()),
+            (Err(error), None) => Err(SimulateError::Invalidated { error, violations }),
+        }
+    }
+}
+
+/// The size measures of a full state: the deformation field against the body and the spin.
+fn full_sample(info: &BodyInfo, y: &[f64], x: &[f64]) -> ValiditySample {
+    let (deflection, slope) = info.deformation(info.modal(y));
+    let omega = match info.motion {
+        MotionKind::Planar => x[2].abs(),
+        MotionKind::Spatial => (x[3] * x[3] + x[4] * x[4] + x[5] * x[5]).sqrt(),
+    };
+    ValiditySample {
+        omega0: omega,
+        omega1: 0.0,
+        rotation1: 0.0,
+        deflection_ratio: deflection / info.length,
+        slope,
+    }
 }
 
 fn full_state<const NY: usize, const NX: usize>(
@@ -183,12 +303,16 @@ fn outcome<const N: usize>(o: Outcome<N>, warnings: Vec<String>) -> RunOutcome {
         stats: o.stats,
         stopped: o.stopped,
         warnings,
+        violations: Vec::new(),
+        restarts: Vec::new(),
     }
 }
 
-/// The full nonlinear model `model` (`N = NY + NX`).
+/// The full nonlinear model `model` (`N = NY + NX`) of the body `info` describes; the
+/// deformation field and the spin are monitored at every output time.
 pub fn full<M, const NY: usize, const NX: usize, const N: usize>(
     model: M,
+    info: &BodyInfo,
     n_loads: usize,
     run: Run<'_>,
     observer: &mut Observer<'_>,
@@ -198,18 +322,26 @@ where
 {
     let spec = spec(&run)?;
     let (y, x) = full_state::<NY, NX>(run.y, run.x)?;
+    let mut watch = Watch::new(run.validity, info);
     let mut ode = FullOde::<M, LoadSet, NY, NX, N>::new(model, run.loads, Some(n_loads))?;
     let z0 = FullOde::<M, LoadSet, NY, NX, N>::state(&y, &x);
-    let o = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
+    let result = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
         let (y, x) = z.as_slice().split_at(NY);
+        if watch.sizes(t, &full_sample(info, y, x)).is_break() {
+            return ControlFlow::Break(());
+        }
         observer(&Observation {
             t,
             y,
             x,
             validity: None,
         })
-    })?;
-    Ok(outcome(o, Vec::new()))
+    });
+    let (o, violations) = watch.finish(result)?;
+    Ok(RunOutcome {
+        violations,
+        ..outcome(o, Vec::new())
+    })
 }
 
 /// The zero-order (rigid) model of `body` (`N0 = NY0 + NX0`); reported with zero deformation
@@ -248,8 +380,128 @@ where
     Ok(outcome(o, warnings))
 }
 
+/// The spectra of the frozen first-order system along a perturbation run: the driver's
+/// constant factorisations and its loads, copied, so that the observer can evaluate the
+/// operating point while the integrator holds the driver.
+struct Spectra<B, const NX0: usize, const NX1: usize> {
+    body: B,
+    loads: LoadSet,
+    m0r: Factorization<NX0>,
+    m0hat: Factorization<NX1>,
+    layout: Layout,
+    retained: Vec<usize>,
+    u: Vec<f64>,
+}
+
+impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
+    fn new<const NY0: usize, const NY1: usize>(
+        body: B,
+        loads: &LoadSet,
+        info: &BodyInfo,
+    ) -> Result<Self, SimulateError>
+    where
+        B: ZeroOrderModel<NY0, NX0> + FirstOrderModel<NY0, NX0, NY1, NX1>,
+    {
+        let mut m = SMatrix::<f64, NX0, NX0>::zeros();
+        ZeroOrderModel::mass_matrix(&body, &mut m);
+        let m0r = Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M0r" })?;
+        let mut m = SMatrix::<f64, NX1, NX1>::zeros();
+        FirstOrderModel::mass_matrix(&body, &mut m);
+        let dense = DMatrix::from_column_slice(NX1, NX1, m.as_slice());
+        let m0hat =
+            Factorization::new(m).ok_or(DriverError::SingularMassMatrix { which: "M̂0" })?;
+        let layout = if NY1 == NX1 {
+            Layout::matched(NX1 - info.n_modes, &dense)
+        } else {
+            // No shared coordinate layout: unit weights, the modes last in y1 and in x1.
+            let tagged = |n: usize| (0..n).map(move |i| (i + info.n_modes).checked_sub(n));
+            Layout {
+                mode: tagged(NY1).chain(tagged(NX1)).collect(),
+                weight: vec![1.0; NY1 + NX1],
+            }
+        };
+        Ok(Self {
+            body,
+            loads: loads.clone(),
+            m0r,
+            m0hat,
+            layout,
+            retained: (0..NY1 + NX1).collect(),
+            u: vec![0.0; loads.len()],
+        })
+    }
+
+    /// The unstable elastic eigenvalues at the zero-order state `(y0, x0)` at `t`; `None` if
+    /// the spectrum could not be computed (a non-finite state: the integrator reports it).
+    fn unstable<const NY0: usize, const NY1: usize>(
+        &mut self,
+        t: f64,
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+        tolerance: f64,
+    ) -> Option<Vec<spectral::Eigen>>
+    where
+        B: ZeroOrderModel<NY0, NX0> + FirstOrderModel<NY0, NX0, NY1, NX1>,
+    {
+        self.loads.eval_into(t, &mut self.u);
+        let mut f0 = SVector::<f64, NX0>::zeros();
+        ZeroOrderModel::forcing(&self.body, y0, x0, &self.u, &mut f0);
+        if !self.m0r.solve_mut(&mut f0) {
+            return None;
+        }
+        let at = OperatingPoint {
+            t,
+            y0,
+            x0,
+            xdot0: &f0,
+            u: &self.u,
+        };
+        let a = spectral::first_order_matrix(&self.body, &self.m0hat, &at)?;
+        spectral::unstable(&a, &self.retained, &self.layout, tolerance)
+    }
+}
+
+/// Re-linearisation (THEORY 6.2): the zero-order motion restarts from the total rigid state,
+/// `q1`, `p1` are kept and `R1`, `θ1`, `V1`, `ω1` reset; the new `x0` keeps the body-frame
+/// momenta, the rigid rows of `M(y) x`: `M_rr(y) x0 = (M(y) x)_r − M_rq(y) p1` with the full
+/// model's mass matrix at the (unchanged) total `y`.
+fn relinearise<
+    B,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+    const NY: usize,
+    const NX: usize,
+>(
+    body: &B,
+    (y0, x0, y1, x1): &PerturbationParts<NY0, NX0, NY1, NX1>,
+) -> Option<PerturbationParts<NY0, NX0, NY1, NX1>>
+where
+    B: Reconstruct<NY0, NX0, NY1, NX1, NY, NX> + FullModel<NY, NX>,
+{
+    let (mut y, mut x) = (SVector::<f64, NY>::zeros(), SVector::<f64, NX>::zeros());
+    body.reconstruct(y0, x0, y1, x1, &mut y, &mut x);
+    let (mut ny0, mut nx0) = (SVector::zeros(), SVector::zeros());
+    let (mut ny1, mut nx1) = (SVector::zeros(), SVector::zeros());
+    body.split(&y, &x, &mut ny0, &mut nx0, &mut ny1, &mut nx1);
+    let mut m = SMatrix::<f64, NX, NX>::zeros();
+    body.mass_matrix(&y, &mut m);
+    let m = DMatrix::from_column_slice(NX, NX, m.as_slice());
+    let r = NX0;
+    let momenta = (&m * DVector::from_column_slice(x.as_slice())).rows(0, r).into_owned();
+    let elastic = DVector::from_column_slice(&x.as_slice()[r..]);
+    let rhs = momenta - m.view((0, r), (r, NX - r)) * elastic;
+    let solved = m.view((0, 0), (r, r)).into_owned().cholesky()?.solve(&rhs);
+    nx0.copy_from_slice(solved.as_slice());
+    Some((ny0, nx0, ny1, nx1))
+}
+
 /// The perturbation model of `body`: zero and first order advanced together (THEORY 4.10),
-/// `N = NY0 + NX0 + NY1 + NX1`, `N1 = NY1 + NX1` (the split scheme's first-order size).
+/// `N = NY0 + NX0 + NY1 + NX1`, `N1 = NY1 + NX1` (the split scheme's first-order size). The
+/// size measures are monitored at every output time and the spectrum of the frozen
+/// first-order system every [`ValidityThresholds::spectral_interval`]; a relinearising run
+/// restarts the zero-order motion where `|θ1|` or `|ω1|/|ω0|` passes its bound.
 pub fn perturbation<
     B,
     const NY0: usize,
@@ -262,6 +514,7 @@ pub fn perturbation<
     const N1: usize,
 >(
     body: B,
+    info: &BodyInfo,
     n_loads: usize,
     run: Run<'_>,
     observer: &mut Observer<'_>,
@@ -270,23 +523,82 @@ where
     B: ZeroOrderModel<NY0, NX0>
         + FirstOrderModel<NY0, NX0, NY1, NX1>
         + Reconstruct<NY0, NX0, NY1, NX1, NY, NX>
+        + FullModel<NY, NX>
         + Copy,
 {
     type P<B, const A: usize, const C: usize, const D: usize, const E: usize, const F: usize> =
         PerturbationOde<B, B, LoadSet, A, C, D, E, F>;
-    let (y0, x0, y1, x1) = split_initial::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &run)?;
+    let parts0 = split_initial::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &run)?;
+    let policy = run.validity;
+    let mut spectra = Spectra::<B, NX0, NX1>::new::<NY0, NY1>(body, &run.loads, info)?;
     let mut ode = P::<B, NY0, NX0, NY1, NX1, N>::new(body, body, run.loads, Some(n_loads))?;
-    let z0 = P::<B, NY0, NX0, NY1, NX1, N>::state(&y0, &x0, &y1, &x1);
-    let record = |t: f64, z: &SVector<f64, N>| {
-        let (y0, x0, y1, x1) = P::<B, NY0, NX0, NY1, NX1, N>::parts(z);
-        let validity = body.validity(&y0, &x0, &y1, &x1);
-        observe_total(&body, t, (&y0, &x0, &y1, &x1), Some(validity), observer)
-    };
-    let o = match run.scheme {
-        Scheme::Spec(spec) => spec.integrate(&mut ode, 0.0, z0, run.t_out, record)?,
-        Scheme::Split { h } => {
-            ode.integrate_split::<N1, _>(SplitTrapezoid { h }, 0.0, z0, run.t_out, record)?
+    let mut watch = Watch::new(policy, info);
+    let relinearising = policy.action == ValidityAction::Relinearise;
+    let (mut t0, mut parts, mut t_out) = (0.0, parts0, run.t_out);
+    let (mut stats, mut restarts) = (Stats::default(), Vec::new());
+    loop {
+        let z0 = P::<B, NY0, NX0, NY1, NX1, N>::state(&parts.0, &parts.1, &parts.2, &parts.3);
+        let mut restart: Option<(f64, PerturbationParts<NY0, NX0, NY1, NX1>)> = None;
+        let record = |t: f64, z: &SVector<f64, N>| {
+            let state = P::<B, NY0, NX0, NY1, NX1, N>::parts(z);
+            let (y0, x0, y1, x1) = &state;
+            let validity = body.validity(y0, x0, y1, x1);
+            if watch.sizes(t, &validity).is_break() {
+                return ControlFlow::Break(());
+            }
+            if watch.spectrum_due(t) {
+                // No spectrum of a non-finite state: the integrator reports that state.
+                if let Some(u) = spectra.unstable::<NY0, NY1>(t, y0, x0, policy.growth_rate)
+                    && watch.growth(t, &u).is_break()
+                {
+                    return ControlFlow::Break(());
+                }
+            }
+            let flow = observe_total(&body, t, (y0, x0, y1, x1), Some(validity), observer);
+            if flow.is_continue()
+                && relinearising
+                && t > t0
+                && policy.restart_reason(&validity).is_some()
+            {
+                restart = Some((t, state));
+                return ControlFlow::Break(());
+            }
+            flow
+        };
+        let result = match run.scheme {
+            Scheme::Spec(spec) => spec.integrate(&mut ode, t0, z0, t_out, record),
+            Scheme::Split { h } => {
+                ode.integrate_split::<N1, _>(SplitTrapezoid { h }, t0, z0, t_out, record)
+            }
+        };
+        if let Ok(o) = &result {
+            stats.steps += o.stats.steps;
+            stats.rejected += o.stats.rejected;
+            stats.rhs_evals += o.stats.rhs_evals;
+            stats.factorizations += o.stats.factorizations;
         }
-    };
-    Ok(outcome(o, Vec::new()))
+        let next = match (&result, restart) {
+            (Ok(_), Some((t, state))) => relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &state)
+                .map(|p| (t, p)),
+            _ => None,
+        };
+        match next {
+            Some((t, p)) if t_out.iter().any(|&to| to > t) => {
+                restarts.push(t);
+                t_out = &t_out[t_out.partition_point(|&to| to <= t)..];
+                (t0, parts) = (t, p);
+            }
+            _ => {
+                let stopped_for_restart = next.is_some();
+                let (o, violations) = watch.finish(result)?;
+                return Ok(RunOutcome {
+                    stats,
+                    stopped: o.stopped && !stopped_for_restart,
+                    violations,
+                    restarts,
+                    ..outcome(o, Vec::new())
+                });
+            }
+        }
+    }
 }

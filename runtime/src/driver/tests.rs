@@ -287,6 +287,7 @@ impl Reconstruct<1, 1, 2, 2, 2, 2> for Toy {
             omega1: x1[0].abs(),
             rotation1: 0.0,
             deflection_ratio: 0.0,
+            slope: 0.0,
         }
     }
 }
