@@ -11,7 +11,7 @@ use crate::record::{Recorder, Sink};
 use anyhow::{Context, anyhow};
 use quasiflex_runtime::scene::did_you_mean;
 use quasiflex_runtime::{
-    Body, Loads, ModelKind, Observation, Registry, Run, Scene, Scheme, Stats, ValidityMonitor,
+    Body, Loads, ModelKind, Observation, Registry, Run, Scene, Scheme, Stats, Violation,
 };
 use std::fs;
 use std::io::Write;
@@ -94,8 +94,17 @@ pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
         let [e, p, h] = result.max_drift;
         format!("free motion, max drift E/P/H = {e:.1e}/{p:.1e}/{h:.1e} (relative)")
     };
+    let restarts = if sim.restarts.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "re-linearised {} times (first at t = {} s), ",
+            sim.restarts.len(),
+            sim.restarts[0]
+        )
+    };
     println!(
-        "{} {}: t = {} s, {}, max|tip| = {:.3e} m, {conservation}, steps = {} ({} rejected), \
+        "{} {}: t = {} s, {}, max|tip| = {:.3e} m, {conservation}, {restarts}steps = {} ({} rejected), \
          rhs = {}, wall = {:.1} ms -> {}",
         scene.body,
         format!("{:?}", scene.model).to_lowercase(),
@@ -112,10 +121,16 @@ pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
 }
 
 /// What a successful integration reports besides the recorded states.
+#[derive(Debug)]
 pub struct Simulation {
     pub t_end: f64,
     pub stats: Stats,
+    /// Everything to tell the user: ignored input, then each validity crossing once.
     pub warnings: Vec<String>,
+    /// The validity crossings (THEORY 6.1–6.2), each reason once at its first time.
+    pub violations: Vec<Violation>,
+    /// Times of the re-linearisations of a relinearising perturbation run, s.
+    pub restarts: Vec<f64>,
 }
 
 /// Whether any of the scene's loads on `body` is non-zero at an output time (energy and
@@ -148,18 +163,12 @@ pub fn simulate<S: Sink>(
         &scene.initial_q(info.n_modes),
         &scene.initial_p(info.n_modes),
     );
-    let mut validity = ValidityMonitor::new(scene.validity);
     let mut failure = None;
-    let mut observer = |o: &Observation<'_>| {
-        if let Some(v) = &o.validity {
-            validity.observe(o.t, v);
-        }
-        match sink.record(body, o.t, o.y, o.x) {
-            Ok(()) => ControlFlow::Continue(()),
-            Err(e) => {
-                failure = Some(e);
-                ControlFlow::Break(())
-            }
+    let mut observer = |o: &Observation<'_>| match sink.record(body, o.t, o.y, o.x) {
+        Ok(()) => ControlFlow::Continue(()),
+        Err(e) => {
+            failure = Some(e);
+            ControlFlow::Break(())
         }
     };
     let run = Run {
@@ -169,10 +178,11 @@ pub fn simulate<S: Sink>(
         y: &y,
         x: &x,
         t_out: &t_out,
+        validity: scene.validity,
     };
     let outcome = body
         .simulate(run, &mut observer)
-        .map_err(|e| anyhow!("{path}: integration failed: {e}"))?;
+        .map_err(|e| anyhow::Error::new(e).context(format!("{path}: integration failed")))?;
     if let Some(e) = failure {
         return Err(e);
     }
@@ -181,11 +191,13 @@ pub fn simulate<S: Sink>(
         .iter()
         .map(|w| format!("{path}: {w}"))
         .collect();
-    warnings.extend(validity.violations().iter().map(|v| v.to_string()));
+    warnings.extend(outcome.violations.iter().map(|v| v.to_string()));
     Ok(Simulation {
         t_end: outcome.t_end,
         stats: outcome.stats,
         warnings,
+        violations: outcome.violations,
+        restarts: outcome.restarts,
     })
 }
 

@@ -56,7 +56,11 @@ pub fn mode_shapes(body: &BodyIntegrals) -> (Vec<f64>, Vec<Vec<f64>>) {
 pub fn mode_slopes(body: &BodyIntegrals) -> Vec<Vec<f64>> {
     let (a, b) = body.line;
     (0..STATIONS)
-        .map(|s| body.modes.eval(a + (b - a) * s as f64 / (STATIONS - 1) as f64).dphi)
+        .map(|s| {
+            body.modes
+                .eval(a + (b - a) * s as f64 / (STATIONS - 1) as f64)
+                .dphi
+        })
         .collect()
 }
 
@@ -538,7 +542,11 @@ mod tests {
         for s in 1..STATIONS - 1 {
             for m in 0..ints.n_modes {
                 let fd = (phi[s + 1][m] - phi[s - 1][m]) / (x[s + 1] - x[s - 1]);
-                assert!((fd - dphi[s][m]).abs() < 2e-2 * (1.0 + dphi[s][m].abs()), "{fd} vs {}", dphi[s][m]);
+                assert!(
+                    (fd - dphi[s][m]).abs() < 2e-2 * (1.0 + dphi[s][m].abs()),
+                    "{fd} vs {}",
+                    dphi[s][m]
+                );
             }
         }
     }

@@ -91,7 +91,13 @@ impl BodyInfo {
                 .chunks_exact(n)
                 .take(self.stations.len())
                 .map(|row| row.iter().zip(q).map(|(phi, q)| phi * q).sum::<f64>().abs())
-                .fold(0.0, |m: f64, v| if v.is_nan() || m.is_nan() { f64::NAN } else { m.max(v) })
+                .fold(0.0, |m: f64, v| {
+                    if v.is_nan() || m.is_nan() {
+                        f64::NAN
+                    } else {
+                        m.max(v)
+                    }
+                })
         };
         (max_over(self.mode_shapes), max_over(self.mode_slopes))
     }

@@ -48,8 +48,8 @@ pub use model::{
     ValiditySample, ZeroOrderModel,
 };
 pub use monitor::{
-    ConservationMonitor, Drift, ValidityAction, ValidityMonitor, ValidityReason, ValidityThresholds,
-    Violation,
+    ConservationMonitor, Drift, ValidityAction, ValidityMonitor, ValidityReason,
+    ValidityThresholds, Violation,
 };
 pub use ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Rk4, Stats};
 pub use scene::{IntegratorSpec, ModelKind, Scene, SceneError};

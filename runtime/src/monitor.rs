@@ -103,8 +103,8 @@ pub enum ValidityAction {
     Warn,
     /// End the run with [`crate::SimulateError::Validity`] at the first crossing.
     Stop,
-    /// Perturbation model: when `|ω1|/|ω0|` or `|θ1|` passes its bound, restart the zero-order
-    /// motion from the total rigid state (THEORY 6.2); the other measures warn.
+    /// Perturbation model: when `|θ1|` passes its bound, restart the zero-order motion from the
+    /// total rigid state (THEORY 6.2); the other measures warn.
     Relinearise,
 }
 
@@ -170,16 +170,13 @@ impl Default for ValidityThresholds {
 }
 
 impl ValidityThresholds {
-    /// The restart measure a relinearising run acts on, if `s` passes its bound: `|θ1|` or the
-    /// rate ratio (the size measures re-linearisation resets; a deflection it keeps).
+    /// The restart measure a relinearising run acts on, if `s` passes its bound: `|θ1|`, the
+    /// secular one (THEORY 6.2: a constant part of `ω1` makes it grow linearly). The rate
+    /// ratio is not: in a root frame `ω1` oscillates with the vibration (the frame turns with
+    /// the root's slope), and folding an oscillating `ω1` into `ω0` makes the new zero-order
+    /// spin wrong half a period later; a deflection is kept by a restart, so it only warns.
     pub fn restart_reason(&self, s: &ValiditySample) -> Option<ValidityReason> {
-        if s.rotation1 > self.rotation {
-            Some(ValidityReason::Rotation)
-        } else if s.omega1 / s.omega0.max(self.omega_ref) > self.rate_ratio {
-            Some(ValidityReason::RateRatio)
-        } else {
-            None
-        }
+        (s.rotation1 > self.rotation).then_some(ValidityReason::Rotation)
     }
 }
 
@@ -285,15 +282,18 @@ impl ValidityMonitor {
 
     fn report(&mut self, v: Violation) -> Option<Violation> {
         let bad = v.value.is_nan() || v.value > v.threshold;
-        (bad && !self.violations.iter().any(|o| o.reason == v.reason)).then(|| {
+        // Once per measure: the growth of the spectrum counts once, whichever mode carries it.
+        let same =
+            |o: &Violation| std::mem::discriminant(&o.reason) == std::mem::discriminant(&v.reason);
+        (bad && !self.violations.iter().any(same)).then(|| {
             self.violations.push(v);
             v
         })
     }
 
     /// Record `s` at `t`; returns the violations that are new at this call (each reason is
-    /// reported once, at its first crossing). A relinearising run acts on the rate ratio and
-    /// `|θ1|` itself ([`ValidityThresholds::restart_reason`]), so they are not reported then.
+    /// reported once, at its first crossing). A relinearising run acts on `|θ1|` itself
+    /// ([`ValidityThresholds::restart_reason`]), so it is not reported then.
     pub fn observe(&mut self, t: f64, s: &ValiditySample) -> Vec<Violation> {
         let th = self.thresholds;
         let mut measured = vec![
@@ -304,12 +304,12 @@ impl ValidityMonitor {
             ),
             (ValidityReason::Slope, s.slope, th.slope),
         ];
+        measured.push((
+            ValidityReason::RateRatio,
+            s.omega1 / s.omega0.max(th.omega_ref),
+            th.rate_ratio,
+        ));
         if th.action != ValidityAction::Relinearise {
-            measured.push((
-                ValidityReason::RateRatio,
-                s.omega1 / s.omega0.max(th.omega_ref),
-                th.rate_ratio,
-            ));
             measured.push((ValidityReason::Rotation, s.rotation1, th.rotation));
         }
         if let Some(w1) = self.spin_frequency {
@@ -338,7 +338,7 @@ impl ValidityMonitor {
     }
 
     /// Record an unstable elastic eigenvalue (growth rate `rate`, 1/s, carried by `mode`) of
-    /// the spectrum taken at `t`; returns the violation if it is new (once per mode).
+    /// the spectrum taken at `t`; returns the violation if it is the first growth of the run.
     pub fn observe_growth(&mut self, t: f64, rate: f64, mode: usize) -> Option<Violation> {
         self.report(Violation {
             t,

@@ -134,7 +134,10 @@ pub enum SimulateError {
 }
 
 fn list(v: &[Violation]) -> String {
-    v.iter().map(Violation::to_string).collect::<Vec<_>>().join("; ")
+    v.iter()
+        .map(Violation::to_string)
+        .collect::<Vec<_>>()
+        .join("; ")
 }
 
 /// The validity monitors of one run: size measures at every output time, the spectrum at
@@ -183,13 +186,11 @@ impl Watch {
     }
 
     fn growth(&mut self, t: f64, unstable: &[spectral::Eigen]) -> ControlFlow<()> {
-        let new: Vec<Violation> = unstable
-            .iter()
-            .filter_map(|e| {
-                self.monitor
-                    .observe_growth(t, e.value.re, e.mode.unwrap_or(0))
-            })
-            .collect();
+        // The fastest growth is reported (`unstable` sorts it first).
+        let new = unstable.first().and_then(|e| {
+            self.monitor
+                .observe_growth(t, e.value.re, e.mode.unwrap_or(0))
+        });
         self.act(new)
     }
 
@@ -200,7 +201,10 @@ impl Watch {
     ) -> Result<(Outcome<N>, Vec<Violation>), SimulateError> {
         let violations = self.monitor.violations().to_vec();
         match (result, self.stop) {
-            (_, Some(v)) => Err(SimulateError::Validity { t: v.t, violation: v }),
+            (_, Some(v)) => Err(SimulateError::Validity {
+                t: v.t,
+                violation: v,
+            }),
             (Ok(o), None) => Ok((o, violations)),
             (Err(error), None) if violations.is_empty() => Err(error.into()),
             (Err(error), None) => Err(SimulateError::Invalidated { error, violations }),
@@ -391,6 +395,9 @@ struct Spectra<B, const NX0: usize, const NX1: usize> {
     layout: Layout,
     retained: Vec<usize>,
     u: Vec<f64>,
+    /// The last operating point `(y0, x0, u)` and its result: a coasting body's spectrum does
+    /// not change, and is not recomputed.
+    last: Option<(Vec<f64>, Vec<spectral::Eigen>)>,
 }
 
 impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
@@ -428,6 +435,7 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
             layout,
             retained: (0..NY1 + NX1).collect(),
             u: vec![0.0; loads.len()],
+            last: None,
         })
     }
 
@@ -444,6 +452,12 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
         B: ZeroOrderModel<NY0, NX0> + FirstOrderModel<NY0, NX0, NY1, NX1>,
     {
         self.loads.eval_into(t, &mut self.u);
+        let key: Vec<f64> = y0.iter().chain(x0.iter()).chain(&self.u).copied().collect();
+        if let Some((k, u)) = &self.last
+            && *k == key
+        {
+            return Some(u.clone());
+        }
         let mut f0 = SVector::<f64, NX0>::zeros();
         ZeroOrderModel::forcing(&self.body, y0, x0, &self.u, &mut f0);
         if !self.m0r.solve_mut(&mut f0) {
@@ -457,7 +471,9 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
             u: &self.u,
         };
         let a = spectral::first_order_matrix(&self.body, &self.m0hat, &at)?;
-        spectral::unstable(&a, &self.retained, &self.layout, tolerance)
+        let u = spectral::unstable(&a, &self.retained, &self.layout, tolerance)?;
+        self.last = Some((key, u.clone()));
+        Some(u)
     }
 }
 
@@ -489,7 +505,9 @@ where
     body.mass_matrix(&y, &mut m);
     let m = DMatrix::from_column_slice(NX, NX, m.as_slice());
     let r = NX0;
-    let momenta = (&m * DVector::from_column_slice(x.as_slice())).rows(0, r).into_owned();
+    let momenta = (&m * DVector::from_column_slice(x.as_slice()))
+        .rows(0, r)
+        .into_owned();
     let elastic = DVector::from_column_slice(&x.as_slice()[r..]);
     let rhs = momenta - m.view((0, r), (r, NX - r)) * elastic;
     let solved = m.view((0, 0), (r, r)).into_owned().cholesky()?.solve(&rhs);
@@ -501,7 +519,7 @@ where
 /// `N = NY0 + NX0 + NY1 + NX1`, `N1 = NY1 + NX1` (the split scheme's first-order size). The
 /// size measures are monitored at every output time and the spectrum of the frozen
 /// first-order system every [`ValidityThresholds::spectral_interval`]; a relinearising run
-/// restarts the zero-order motion where `|θ1|` or `|ω1|/|ω0|` passes its bound.
+/// restarts the zero-order motion where `|θ1|` passes its bound.
 pub fn perturbation<
     B,
     const NY0: usize,
@@ -578,8 +596,9 @@ where
             stats.factorizations += o.stats.factorizations;
         }
         let next = match (&result, restart) {
-            (Ok(_), Some((t, state))) => relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &state)
-                .map(|p| (t, p)),
+            (Ok(_), Some((t, state))) => {
+                relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &state).map(|p| (t, p))
+            }
             _ => None,
         };
         match next {

@@ -72,7 +72,13 @@ impl Layout {
 
 /// `A` of the first-order system at `at`, with `M̂0` factorised in `m0hat`; `None` if a
 /// solve with `M̂0` fails or an entry is not finite.
-pub fn first_order_matrix<F, const NY0: usize, const NX0: usize, const NY1: usize, const NX1: usize>(
+pub fn first_order_matrix<
+    F,
+    const NY0: usize,
+    const NX0: usize,
+    const NY1: usize,
+    const NX1: usize,
+>(
     first: &F,
     m0hat: &Factorization<NX1>,
     at: &OperatingPoint<'_, NY0, NX0>,
@@ -128,7 +134,11 @@ pub fn eigenvalues(a: &DMatrix<f64>, retained: &[usize]) -> Option<Vec<Complex<f
 /// The eigenvector of `a[retained, retained]` for the eigenvalue `lambda`, by two steps of
 /// inverse iteration with a shift just off `lambda` (the matrix is small; no library offers
 /// eigenvectors of a general real matrix).
-fn eigenvector(a: &DMatrix<f64>, retained: &[usize], lambda: Complex<f64>) -> Option<DVector<Complex<f64>>> {
+fn eigenvector(
+    a: &DMatrix<f64>,
+    retained: &[usize],
+    lambda: Complex<f64>,
+) -> Option<DVector<Complex<f64>>> {
     let r = a.select_rows(retained).select_columns(retained);
     let n = r.nrows();
     let scale = r.amax().max(1.0);
@@ -255,7 +265,11 @@ mod tests {
         let layout = Layout::matched(1, &m0);
         let all = [0, 1, 2, 3];
         let l = eigenvalues(&a, &all).unwrap();
-        let top = l.iter().copied().max_by(|a, b| a.re.total_cmp(&b.re)).unwrap();
+        let top = l
+            .iter()
+            .copied()
+            .max_by(|a, b| a.re.total_cmp(&b.re))
+            .unwrap();
         assert!((top.re - 0.5).abs() < 1e-4, "{l:?}");
         let e = classify(&a, &all, &layout, top).unwrap();
         assert!(e.is_rigid() && e.rigid_share > 0.99, "{e:?}");
