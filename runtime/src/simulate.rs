@@ -477,10 +477,18 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
     }
 }
 
-/// Re-linearisation (THEORY 6.2): the zero-order motion restarts from the total rigid state,
-/// `q1`, `p1` are kept and `R1`, `θ1`, `V1`, `ω1` reset; the new `x0` keeps the body-frame
-/// momenta, the rigid rows of `M(y) x`: `M_rr(y) x0 = (M(y) x)_r − M_rq(y) p1` with the full
-/// model's mass matrix at the (unchanged) total `y`.
+/// Re-linearisation (THEORY 6.2) at `t`: the zero-order motion restarts from the total rigid
+/// state, `q1`, `p1` are kept and `R1`, `θ1`, `V1`, `ω1` reset. The new `x0` makes the new zero
+/// order move as the old zero plus first order did: its coordinate rates `S0(y0') x0'` equal the
+/// rigid rows of `ẏ0 + ẏ1` (P11: `Ṙ0 + C0 (V1 + π1 × V0)`, `θ̇0 + θ̇1`), solved in least
+/// squares (a square solve in the plane).
+///
+/// Why not the rigid rows of `M(y) x` of the reconstructed state (the body-frame momenta): at
+/// the unchanged total `y` they give `x0' = x0 + x1` exactly (the mass matrix cancels), and the
+/// reconstruction `V0 + V1` differs from the body-frame components of the rates the model
+/// integrated, `C(θ)ᵀ C0 (V0 + V1 + π1 × V0)`, by `O(|π1|² |V0|)`. For a body that translates
+/// fast those jumps add up restart after restart (measured: the end-origin beam under a 200 N
+/// thrust, 10⁴ m/s velocity error after 24 s); the model's own rates carry none.
 fn relinearise<
     B,
     const NY0: usize,
@@ -490,27 +498,56 @@ fn relinearise<
     const NY: usize,
     const NX: usize,
 >(
-    body: &B,
+    frozen: &mut Spectra<B, NX0, NX1>,
+    t: f64,
     (y0, x0, y1, x1): &PerturbationParts<NY0, NX0, NY1, NX1>,
 ) -> Option<PerturbationParts<NY0, NX0, NY1, NX1>>
 where
-    B: Reconstruct<NY0, NX0, NY1, NX1, NY, NX> + FullModel<NY, NX>,
+    B: ZeroOrderModel<NY0, NX0>
+        + FirstOrderModel<NY0, NX0, NY1, NX1>
+        + Reconstruct<NY0, NX0, NY1, NX1, NY, NX>
+        + Copy,
 {
+    let body = frozen.body;
     let (mut y, mut x) = (SVector::<f64, NY>::zeros(), SVector::<f64, NX>::zeros());
     body.reconstruct(y0, x0, y1, x1, &mut y, &mut x);
     let (mut ny0, mut nx0) = (SVector::zeros(), SVector::zeros());
     let (mut ny1, mut nx1) = (SVector::zeros(), SVector::zeros());
     body.split(&y, &x, &mut ny0, &mut nx0, &mut ny1, &mut nx1);
-    let mut m = SMatrix::<f64, NX, NX>::zeros();
-    body.mass_matrix(&y, &mut m);
-    let m = DMatrix::from_column_slice(NX, NX, m.as_slice());
-    let r = NX0;
-    let momenta = (&m * DVector::from_column_slice(x.as_slice()))
-        .rows(0, r)
-        .into_owned();
-    let elastic = DVector::from_column_slice(&x.as_slice()[r..]);
-    let rhs = momenta - m.view((0, r), (r, NX - r)) * elastic;
-    let solved = m.view((0, 0), (r, r)).into_owned().cholesky()?.solve(&rhs);
+    // The rates the model integrates at this instant.
+    frozen.loads.eval_into(t, &mut frozen.u);
+    let mut xd0 = SVector::<f64, NX0>::zeros();
+    ZeroOrderModel::forcing(&body, y0, x0, &frozen.u, &mut xd0);
+    if !frozen.m0r.solve_mut(&mut xd0) {
+        return None;
+    }
+    let at = OperatingPoint {
+        t,
+        y0,
+        x0,
+        xdot0: &xd0,
+        u: &frozen.u,
+    };
+    let mut yd0 = SVector::<f64, NY0>::zeros();
+    ZeroOrderModel::kinematics(&body, y0, x0, &mut yd0);
+    let mut yd1 = SVector::<f64, NY1>::zeros();
+    FirstOrderModel::kinematics(&body, &at, y1, x1, &mut yd1);
+    // The rigid rows of ẏ1 are its first NY0 entries (y1 = [R1; π1; q1]); a parameterised
+    // attitude (quaternion) would need its own map from π̇1 here.
+    let target = DVector::from_fn(NY0, |i, _| yd0[i] + yd1[i]);
+    // S0(y0') column by column: the zero-order kinematics is linear in x0.
+    let mut s0 = DMatrix::<f64>::zeros(NY0, NX0);
+    for c in 0..NX0 {
+        let mut e = SVector::<f64, NX0>::zeros();
+        e[c] = 1.0;
+        let mut col = SVector::<f64, NY0>::zeros();
+        ZeroOrderModel::kinematics(&body, &ny0, &e, &mut col);
+        s0.set_column(c, &DVector::from_column_slice(col.as_slice()));
+    }
+    let solved = s0.svd(true, true).solve(&target, 1e-14).ok()?;
+    if !solved.iter().all(|v| v.is_finite()) {
+        return None;
+    }
     nx0.copy_from_slice(solved.as_slice());
     Some((ny0, nx0, ny1, nx1))
 }
@@ -541,7 +578,6 @@ where
     B: ZeroOrderModel<NY0, NX0>
         + FirstOrderModel<NY0, NX0, NY1, NX1>
         + Reconstruct<NY0, NX0, NY1, NX1, NY, NX>
-        + FullModel<NY, NX>
         + Copy,
 {
     type P<B, const A: usize, const C: usize, const D: usize, const E: usize, const F: usize> =
@@ -597,7 +633,8 @@ where
         }
         let next = match (&result, restart) {
             (Ok(_), Some((t, state))) => {
-                relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &state).map(|p| (t, p))
+                relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&mut spectra, t, &state)
+                    .map(|p| (t, p))
             }
             _ => None,
         };
