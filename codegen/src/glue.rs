@@ -79,7 +79,7 @@ pub fn first_frequency(body: &BodyIntegrals) -> f64 {
         for j in 0..=i {
             let s = m[i][j] - (0..j).map(|r| l[i][r] * l[j][r]).sum::<f64>();
             if i == j {
-                if !(s > 0.0) {
+                if s.is_nan() || s <= 0.0 {
                     return f64::NAN;
                 }
                 l[i][i] = s.sqrt();
@@ -122,13 +122,13 @@ pub fn first_frequency(body: &BodyIntegrals) -> f64 {
                 let t = sign / (theta.abs() + (theta * theta + 1.0).sqrt());
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let s = t * c;
-                for r in 0..n {
-                    let (arp, arq) = (a[r][p], a[r][q]);
-                    a[r][p] = c * arp - s * arq;
-                    a[r][q] = s * arp + c * arq;
+                for row in a.iter_mut() {
+                    let (arp, arq) = (row[p], row[q]);
+                    row[p] = c * arp - s * arq;
+                    row[q] = s * arp + c * arq;
                 }
-                for r in 0..n {
-                    let (apr, aqr) = (a[p][r], a[q][r]);
+                let (rp, rq) = (a[p].clone(), a[q].clone());
+                for (r, (apr, aqr)) in rp.into_iter().zip(rq).enumerate() {
                     a[p][r] = c * apr - s * aqr;
                     a[q][r] = s * apr + c * aqr;
                 }
