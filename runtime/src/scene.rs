@@ -20,6 +20,9 @@
 //! kind = "bang_bang"
 //! amplitude = 5.0
 //! duration = 4.0
+//! [validity]               # optional; ValidityThresholds has every key and its default
+//! action = "warn"          # or "stop" / "relinearise"
+//! deflection_ratio = 0.05
 //! ```
 //!
 //! Load kinds: `constant`, `step`, `bang_bang`, `sine`, `sine_pulse` (one sine period:
