@@ -19,10 +19,14 @@ fn workspace() -> PathBuf {
 /// The scene at `rel` (relative to the workspace root, so messages do not depend on the
 /// machine), parsed and checked against the fictitious body.
 fn check(rel: &str) -> Result<Scene, String> {
+    check_with(rel, N_MODES, LOADS)
+}
+
+fn check_with(rel: &str, n_modes: usize, loads: &[&str]) -> Result<Scene, String> {
     let text = std::fs::read_to_string(workspace().join(rel)).map_err(|e| e.to_string())?;
     let scene = Scene::from_toml_str(&text, rel).map_err(|e| e.to_string())?;
     scene
-        .validate(rel, N_MODES, LOADS)
+        .validate(rel, n_modes, loads)
         .map_err(|e| e.to_string())?;
     Ok(scene)
 }
@@ -69,7 +73,8 @@ fn shipped_scenes_are_accepted() {
     let files = toml_files("scenes");
     assert!(!files.is_empty());
     for rel in &files {
-        check(rel).unwrap_or_else(|e| panic!("{e}"));
+        // The shipped end-origin beam's second load is a thrust (`planar_beam_end.body`).
+        check_with(rel, N_MODES, &["torque", "push", "thrust"]).unwrap_or_else(|e| panic!("{e}"));
     }
 }
 
