@@ -632,10 +632,16 @@ where
             stats.factorizations += o.stats.factorizations;
         }
         let next = match (&result, restart) {
-            (Ok(_), Some((t, state))) => {
+            (Ok(_), Some((t, state))) => Some(
                 relinearise::<B, NY0, NX0, NY1, NX1, NY, NX>(&mut spectra, t, &state)
                     .map(|p| (t, p))
-            }
+                    .ok_or(IntegrateError::Model {
+                        t,
+                        reason: "re-linearisation failed: the zero-order kinematics cannot \
+                                 carry the total rigid rates (singular or non-finite)"
+                            .into(),
+                    })?,
+            ),
             _ => None,
         };
         match next {
