@@ -126,7 +126,12 @@ pub enum ValidityAction {
 /// The spectral monitor reports an eigenvalue of the frozen-coefficient first-order system
 /// (other than the rigid-body ones) with `Re λ > growth_rate`; the default 1e-2 1/s is an
 /// e-folding time of 100 s, far above the rounding of the eigenvalues of a stiff body
-/// (`~1e-8 |λ|max`) and below any growth a run of minutes would notice.
+/// (`~1e-8 |λ|max`) and below any growth a run of minutes would notice. A spectrum costs a
+/// real Schur decomposition of `A` (`N1 = NY1 + NX1` square): measured ~20 µs at 4 modes
+/// (`N1 = 14`), ~0.6 ms at 16 (`N1 = 38`). The default interval, 0.5 s, keeps that below the
+/// integration of the shipped slew even at 16 modes (exponential RK4 at 5 ms: ~1.3 ms per
+/// simulated second); every 0.1 s the 16-mode slew took 34 ms instead of 8. A spectrum is
+/// reused while the operating point `(y0, x0, u)` is unchanged (a coasting body).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValidityThresholds {
@@ -164,7 +169,7 @@ impl Default for ValidityThresholds {
             slope: 0.1,
             spin_ratio: 0.03,
             growth_rate: 1e-2,
-            spectral_interval: 0.1,
+            spectral_interval: 0.5,
         }
     }
 }
