@@ -442,6 +442,7 @@ fn simulate(
             x: &x,
             t_out,
             prescribed: Default::default(),
+            validity: Default::default(),
         },
         &mut |o: &quasiflex_runtime::Observation<'_>| {
             out.push((o.y[2], info.tip_deflection(o.y)));

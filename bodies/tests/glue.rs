@@ -26,7 +26,11 @@ fn length_is_the_beam_length() {
     // ℓ = √(12 I_c / m) is a uniform beam's length, whatever the frame's origin: the planar
     // beams are 2 m, the spin-up beam 10 m.
     for b in REGISTRY.bodies() {
-        let want = if b.info().base == "spin_arm" { 10.0 } else { 2.0 };
+        let want = if b.info().base == "spin_arm" {
+            10.0
+        } else {
+            2.0
+        };
         assert!((b.info().length - want).abs() < 1e-12, "{}", b.info().name);
     }
 }

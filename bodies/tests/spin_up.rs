@@ -5,14 +5,22 @@
 
 use quasiflex_bodies::REGISTRY;
 use quasiflex_bodies::hand::corotational::SpinUp;
-use quasiflex_runtime::simulate::{Observation, Run, Scheme};
-use quasiflex_runtime::{ModelKind, Scene};
+use quasiflex_runtime::monitor::ValidityReason;
+use quasiflex_runtime::nalgebra::SVector;
+use quasiflex_runtime::prescribed::PrescribedPerturbationOde;
+use quasiflex_runtime::simulate::{Observation, Run, RunOutcome, Scheme};
+use quasiflex_runtime::{LoadProfile, LoadSet, ModelKind, Scene, spectral};
 use std::ops::ControlFlow;
 use std::path::Path;
 
 /// `(t, tip deflection in the rotating frame)` of `scenes/spinup_<rate>.toml` on the module
 /// `body` (`spin_arm`, `spin_arm_n8`, …), with or without stiffening, model `model`.
 fn tip_history(rate: u32, body: &str, stiffening: bool, model: ModelKind) -> Vec<(f64, f64)> {
+    run(rate, body, stiffening, model).0
+}
+
+/// [`tip_history`] and what the run reported (its validity crossings).
+fn run(rate: u32, body: &str, stiffening: bool, model: ModelKind) -> (Vec<(f64, f64)>, RunOutcome) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("..")
         .join(format!("scenes/spinup_{rate}.toml"));
@@ -33,20 +41,22 @@ fn tip_history(rate: u32, body: &str, stiffening: bool, model: ModelKind) -> Vec
         out.push((o.t, info.tip_deflection(o.y)));
         ControlFlow::Continue(())
     };
-    b.simulate(
-        Run {
-            model,
-            scheme: Scheme::Spec(scene.integrator),
-            loads: scene.load_set(info.loads),
-            y: &y,
-            x: &x,
-            t_out: &t_out,
-            prescribed: scene.prescribed,
-        },
-        &mut observer,
-    )
-    .unwrap();
-    out
+    let outcome = b
+        .simulate(
+            Run {
+                model,
+                scheme: Scheme::Spec(scene.integrator),
+                loads: scene.load_set(info.loads),
+                y: &y,
+                x: &x,
+                t_out: &t_out,
+                prescribed: scene.prescribed,
+                validity: scene.validity,
+            },
+            &mut observer,
+        )
+        .unwrap();
+    (out, outcome)
 }
 
 fn max_abs(h: &[(f64, f64)]) -> f64 {
@@ -142,5 +152,88 @@ fn without_stiffening_the_spin_up_diverges_at_the_closed_form_rate() {
     assert!(
         (fitted / want - 1.0).abs() < 1e-3,
         "fitted {fitted} vs {want}"
+    );
+}
+
+/// The monitors of the model without stiffening: the spin rule (THEORY 6.1, Ω²/ω1²) warns
+/// before the tip passes 1 m, and once the spin passes ω1 the spectral monitor reports the
+/// divergence; after T_s its growth rate (the frozen first-order system of the free rows at
+/// the steady spin, what the monitor samples) equals the run's fitted growth within 1 %. The
+/// stiffened model's monitors stay silent.
+#[test]
+fn the_monitors_see_the_divergence_coming() {
+    for rate in [4, 6, 10] {
+        let (h, outcome) = run(rate, "spin_arm", false, ModelKind::Perturbation);
+        let metre = h.iter().find(|s| s.1.abs() > 1.0).unwrap().0;
+        let at = |reason: fn(&ValidityReason) -> bool| {
+            outcome
+                .violations
+                .iter()
+                .find(|v| reason(&v.reason))
+                .map(|v| v.t)
+        };
+        let spin = at(|r| *r == ValidityReason::Spin).expect("spin rule");
+        let growth = at(|r| matches!(r, ValidityReason::Growth { mode: 0 })).expect("growth");
+        assert!(
+            spin < metre,
+            "Ω_s = {rate}: spin rule at {spin} s, 1 m at {metre} s"
+        );
+        // The spectrum is sampled every 0.5 s (the default interval): the growth is reported
+        // at the first sample after the spin passes ω1.
+        let law = quasiflex_runtime::prescribed::AngleLaw::SpinUp {
+            rate: f64::from(rate),
+            ramp: 15.0,
+        };
+        let w1 = 1.875_104_068_711_961_f64.powi(2) * (1.4e4_f64 / (1.2 * 1e4)).sqrt();
+        let passes = (0..20_000)
+            .map(|k| k as f64 * 1e-3)
+            .find(|&t| law.at(t).1 > w1)
+            .unwrap();
+        assert!(
+            growth > passes && growth <= passes + 0.5 + 1e-9,
+            "Ω_s = {rate}: growth reported at {growth} s, the spin passes ω1 at {passes} s"
+        );
+        let (_, stiff) = run(rate, "spin_arm", true, ModelKind::Perturbation);
+        assert!(
+            stiff.violations.is_empty(),
+            "Ω_s = {rate}: {:?}",
+            stiff.violations
+        );
+    }
+    // The monitor's spectrum at the steady spin after T_s against the fitted growth.
+    let h = tip_history(4, "spin_arm", false, ModelKind::Perturbation);
+    let at = |t: f64| h.iter().find(|s| (s.0 - t).abs() < 1e-9).unwrap().1.abs();
+    let fitted = (at(20.0).ln() - at(17.0).ln()) / 3.0;
+    let scene = Scene::from_toml_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../scenes/spinup_4.toml"
+        ))
+        .unwrap(),
+        "spinup_4.toml",
+    )
+    .unwrap();
+    let loads = LoadSet::new(vec![LoadProfile::zero()]);
+    let mut ode = PrescribedPerturbationOde::<_, _, 3, 3, 7, 7, 20>::new(
+        quasiflex_bodies::spin_arm::SpinArm,
+        loads,
+        scene.prescribed,
+        [0.0; 3],
+    )
+    .unwrap();
+    let t = 17.0;
+    let e = ode.eval(t, &SVector::zeros()).unwrap();
+    let a = ode
+        .frozen_matrix(t, &e.state.0, &e.state.1, &e.rates.1)
+        .unwrap();
+    // y1 and x1 without their rigid entries (all prescribed).
+    let retained: Vec<usize> = (3..7).chain(10..14).collect();
+    let u = spectral::unstable(&a, &retained, &ode.layout(4), 1e-2).unwrap();
+    assert_eq!(u.len(), 1, "{u:?}");
+    assert_eq!(u[0].mode, Some(0));
+    let lambda = u[0].value.re;
+    assert!(
+        (lambda / fitted - 1.0).abs() < 0.01,
+        "spectral {lambda} vs fitted {fitted}"
     );
 }

@@ -174,6 +174,7 @@ fn stiffened_full_model_conserves_energy_and_momentum_in_free_motion() {
             x: &x,
             t_out: &t_out,
             prescribed: Default::default(),
+            validity: Default::default(),
         },
         &mut observer,
     )

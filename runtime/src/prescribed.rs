@@ -407,6 +407,34 @@ where
         })
     }
 
+    /// The frozen-coefficient first-order matrix `A` at the zero-order state `(y0, x0, ẋ0)` at
+    /// `t` (THEORY 6.1's spectral monitor), with the masked `M̂0`: its free rows are those of the
+    /// prescribed system; the prescribed coordinates' rows and columns are to be left out.
+    pub fn frozen_matrix(
+        &mut self,
+        t: f64,
+        y0: &SVector<f64, NY0>,
+        x0: &SVector<f64, NX0>,
+        xdot0: &SVector<f64, NX0>,
+    ) -> Option<nalgebra::DMatrix<f64>> {
+        self.loads.eval_into(t, &mut self.u);
+        let at = OperatingPoint {
+            t,
+            y0,
+            x0,
+            xdot0,
+            u: &self.u,
+        };
+        crate::spectral::first_order_matrix(&self.body, &self.m1_masked, &at)
+    }
+
+    /// What each first-order entry is, for the spectral monitor (rigid entries first, weights
+    /// from `M̂0`'s diagonal).
+    pub fn layout(&self, n_modes: usize) -> crate::spectral::Layout {
+        let dense = nalgebra::DMatrix::from_column_slice(NX1, NX1, self.m1.as_slice());
+        crate::spectral::Layout::matched(NX1 - n_modes, &dense)
+    }
+
     /// The state `[y0; x0; y1; x1]`.
     pub fn state(parts: &PerturbationParts<NY0, NX0, NY1, NX1>) -> SVector<f64, N> {
         let mut z = SVector::<f64, N>::zeros();
