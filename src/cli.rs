@@ -40,6 +40,8 @@ enum Command {
     Run(crate::run::RunArgs),
     /// Work-precision charts: every model x integrator x mode count against a reference.
     Chart(crate::chart::ChartArgs),
+    /// Stability maps: step (or tolerance) x a scene parameter, each cell classed by outcome.
+    Stability(crate::stability::StabilityArgs),
     /// List the bodies of this build (registry names, mode counts, loads).
     Bodies,
 }
@@ -70,6 +72,7 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
         Command::Check { body, states } => crate::check::run(registry, &body, states),
         Command::Run(args) => crate::run::run(registry, &args),
         Command::Chart(args) => crate::chart::run(registry, &args),
+        Command::Stability(args) => crate::stability::run(registry, &args),
         Command::Bodies => {
             for b in registry.bodies() {
                 let info = b.info();

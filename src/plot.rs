@@ -78,7 +78,7 @@ fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// Tick label; on a linear axis a value within 1e-9 of the axis span of zero is `0` (plotters
 /// computes ticks in floating point, so zero comes out as e.g. -5.6e-17).
-fn tick(v: f64, log: bool, span: f64) -> String {
+pub(crate) fn tick(v: f64, log: bool, span: f64) -> String {
     if log {
         let r = v.round();
         let x = 10f64.powf(v);
@@ -168,21 +168,48 @@ where
     Ok(())
 }
 
+/// Something drawn the same way on the SVG and the PNG backend.
+pub trait Figure {
+    /// Size in pixels.
+    fn size(&self) -> (u32, u32);
+    /// Draws the whole figure on `area`.
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static;
+}
+
+impl Figure for Chart {
+    fn size(&self) -> (u32, u32) {
+        (1000, 640)
+    }
+    fn draw<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        draw(area, self)
+    }
+}
+
 /// Writes `stem.svg` and `stem.png` (1000×640) and returns both paths.
 pub fn write_chart(chart: &Chart, stem: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
+    write_figure(chart, stem)
+}
+
+/// Writes `stem.svg` and `stem.png` of `figure` and returns both paths.
+pub fn write_figure(figure: &impl Figure, stem: &Path) -> anyhow::Result<(PathBuf, PathBuf)> {
     register_font();
-    let (w, h) = (1000u32, 640u32);
+    let (w, h) = figure.size();
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     let tmp_svg = stem.with_extension("svg.tmp");
     let tmp_png = stem.with_extension("tmp.png");
     {
         let area = SVGBackend::new(&tmp_svg, (w, h)).into_drawing_area();
-        draw(&area, chart)?;
+        figure.draw(&area)?;
     }
     {
         let area = BitMapBackend::new(&tmp_png, (w, h)).into_drawing_area();
-        draw(&area, chart)?;
+        figure.draw(&area)?;
     }
     std::fs::rename(&tmp_svg, &svg).with_context(|| format!("writing {}", svg.display()))?;
     std::fs::rename(&tmp_png, &png).with_context(|| format!("writing {}", png.display()))?;

@@ -172,7 +172,8 @@ pub fn simulate<S: Sink>(
     };
     let outcome = body
         .simulate(run, &mut observer)
-        .map_err(|e| anyhow!("{path}: integration failed: {e}"))?;
+        // Kept typed under the context: `stability` classes a failure by its variant.
+        .map_err(|e| anyhow::Error::new(e).context(format!("{path}: integration failed")))?;
     if let Some(e) = failure {
         return Err(e);
     }

@@ -1,5 +1,6 @@
-//! The chart's grid: every model × integrator ladder (RK4 steps, Dormand–Prince tolerances,
-//! exponential RK4 steps, the split scheme's steps) and the reference's settings.
+//! The integrators the chart and the stability maps run (one list, [`METHODS`]), the chart's
+//! grid (every model × method ladder: RK4 steps, Dormand–Prince tolerances, exponential RK4
+//! steps, the split scheme's steps) and the reference's settings.
 
 use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
 
@@ -33,54 +34,89 @@ pub fn dopri(rtol: f64) -> IntegratorSpec {
     }
 }
 
+/// What a method's setting is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Setting {
+    /// A fixed step, s.
+    Step,
+    /// A relative tolerance (adaptive step).
+    Tolerance,
+}
+
+/// An integrator as `chart` and `stability` run it.
+#[derive(Clone, Copy)]
+pub struct Method {
+    /// Name in CSVs, legends and `--integrators`.
+    pub name: &'static str,
+    pub setting: Setting,
+    /// The models it integrates.
+    pub models: &'static [ModelKind],
+    /// The chart's ladder of settings.
+    pub chart_ladder: &'static [f64],
+    /// The scheme at one setting.
+    pub scheme: fn(f64) -> Scheme,
+}
+
+const ALL_MODELS: &[ModelKind] = &[ModelKind::Rigid, ModelKind::Perturbation, ModelKind::Full];
+
+fn rk4(h: f64) -> Scheme {
+    Scheme::Spec(IntegratorSpec::Rk4 { step: h })
+}
+fn dopri_scheme(rtol: f64) -> Scheme {
+    Scheme::Spec(dopri(rtol))
+}
+fn exp_rk4_scheme(h: f64) -> Scheme {
+    Scheme::Spec(exp_rk4(h))
+}
+fn split(h: f64) -> Scheme {
+    Scheme::Split { h }
+}
+
+/// Every integrator charted and mapped, in chart order: adding a scheme is one line here.
+#[rustfmt::skip]
+pub const METHODS: &[Method] = &[
+    Method { name: "rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &RK4_STEPS, scheme: rk4 },
+    Method { name: "dopri5", setting: Setting::Tolerance, models: ALL_MODELS, chart_ladder: &DP_RTOLS, scheme: dopri_scheme },
+    Method { name: "exp_rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &EXP_STEPS, scheme: exp_rk4_scheme },
+    Method { name: "split", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, scheme: split },
+];
+
 /// One run of the chart.
 #[derive(Clone, Copy, Debug)]
 pub struct Case {
     pub model: ModelKind,
     pub integrator: &'static str,
+    pub kind: Setting,
     pub setting: f64,
     pub scheme: Scheme,
 }
 
+/// Every (model, method) pair, models outermost: the chart's lines and the stability maps.
+pub fn lines() -> Vec<(ModelKind, &'static Method)> {
+    ALL_MODELS
+        .iter()
+        .flat_map(|&model| {
+            METHODS
+                .iter()
+                .filter(move |m| m.models.contains(&model))
+                .map(move |m| (model, m))
+        })
+        .collect()
+}
+
 pub fn cases() -> Vec<Case> {
-    let mut out = Vec::new();
-    for model in [ModelKind::Rigid, ModelKind::Perturbation, ModelKind::Full] {
-        for h in RK4_STEPS {
-            out.push(Case {
+    lines()
+        .into_iter()
+        .flat_map(|(model, m)| {
+            m.chart_ladder.iter().map(move |&s| Case {
                 model,
-                integrator: "rk4",
-                setting: h,
-                scheme: Scheme::Spec(IntegratorSpec::Rk4 { step: h }),
-            });
-        }
-        for r in DP_RTOLS {
-            out.push(Case {
-                model,
-                integrator: "dopri5",
-                setting: r,
-                scheme: Scheme::Spec(dopri(r)),
-            });
-        }
-        for h in EXP_STEPS {
-            out.push(Case {
-                model,
-                integrator: "exp_rk4",
-                setting: h,
-                scheme: Scheme::Spec(IntegratorSpec::ExpRk4 { step: h }),
-            });
-        }
-        if model == ModelKind::Perturbation {
-            for h in SPLIT_STEPS {
-                out.push(Case {
-                    model,
-                    integrator: "split",
-                    setting: h,
-                    scheme: Scheme::Split { h },
-                });
-            }
-        }
-    }
-    out
+                integrator: m.name,
+                kind: m.setting,
+                setting: s,
+                scheme: (m.scheme)(s),
+            })
+        })
+        .collect()
 }
 
 pub fn model_name(m: ModelKind) -> &'static str {

@@ -10,12 +10,29 @@ use std::time::Instant;
 /// Records only what the errors need: θ and the tip deflection at each output time.
 #[derive(Default)]
 pub struct Trace {
+    pub t: Vec<f64>,
     pub theta: Vec<f64>,
     pub tip: Vec<f64>,
 }
 
+impl Trace {
+    /// The largest |tip| (m), at least the smallest positive number: the scale of tip errors.
+    pub fn tip_scale(&self) -> f64 {
+        self.tip
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+            .max(f64::MIN_POSITIVE)
+    }
+}
+
+/// A run whose tip error exceeds this many times the reference's largest |tip| has diverged.
+pub const DIVERGED_TIP: f64 = 10.0;
+/// A run whose attitude error exceeds this (rad) has diverged, for the chart.
+pub const DIVERGED_THETA: f64 = 1.0;
+
 impl Sink for Trace {
-    fn record(&mut self, body: &dyn Body, _t: f64, y: &[f64], _x: &[f64]) -> anyhow::Result<()> {
+    fn record(&mut self, body: &dyn Body, t: f64, y: &[f64], _x: &[f64]) -> anyhow::Result<()> {
+        self.t.push(t);
         self.theta.push(body.attitude(y));
         self.tip.push(body.info().tip_deflection(y));
         Ok(())
@@ -85,7 +102,7 @@ pub fn measure(
     if !(tip_err.is_finite() && theta_err.is_finite()) {
         return Err("non-finite error".into());
     }
-    if tip_err > 10.0 * tip_scale || theta_err > 1.0 {
+    if tip_err > DIVERGED_TIP * tip_scale || theta_err > DIVERGED_THETA {
         return Err(format!(
             "diverged: tip error {tip_err:.1e} m (max|tip| {tip_scale:.1e} m), θ error {theta_err:.1e} rad"
         ));

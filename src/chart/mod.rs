@@ -20,8 +20,8 @@
 //! body's own mode count), `work_precision_max_modes.svg/.png` (the same at the reference's mode
 //! count, where integrator error is not hidden by truncation) and `error_vs_modes.svg/.png`.
 
-mod cases;
-mod measure;
+pub(crate) mod cases;
+pub(crate) mod measure;
 mod report;
 
 use crate::plot::write_chart;
@@ -91,11 +91,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     let ref_theta_change = max_diff(&reference.theta, &check.theta);
     let dp_tip_diff = max_diff(&reference.tip, &dp.tip);
     let dp_theta_diff = max_diff(&reference.theta, &dp.theta);
-    let tip_scale = reference
-        .tip
-        .iter()
-        .fold(0.0f64, |m, v| m.max(v.abs()))
-        .max(f64::MIN_POSITIVE);
+    let tip_scale = reference.tip_scale();
     eprintln!(
         "reference: max|tip| = {tip_scale:.4e} m, {ref_wall:.2} s; h = {CHECK_STEP:e} s changes \
          it by {ref_tip_change:.2e} m at the tip ({:.2e} relative), {ref_theta_change:.2e} rad in θ",

@@ -1,7 +1,7 @@
 //! What a chart writes: the CSV of every run, the markdown summary of the cheapest run per
 //! error band, and the work–precision and error-against-modes charts.
 
-use super::cases::{DP_RTOLS, model_name};
+use super::cases::{DP_RTOLS, Setting, lines, model_name};
 use super::measure::{Measured, Row};
 use crate::plot::{Chart, Series};
 use quasiflex_runtime::ModelKind;
@@ -62,7 +62,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
 
 /// A run as the summary names it: `full + exp_rk4 h = 1e-2 s, 16 modes, 1.33 ms`.
 fn describe(r: &Row, m: &Measured) -> String {
-    let setting = if r.case.integrator == "dopri5" {
+    let setting = if r.case.kind == Setting::Tolerance {
         format!("rtol {:.0e}", r.case.setting)
     } else {
         format!("h = {:.0e} s", r.case.setting)
@@ -154,24 +154,11 @@ pub fn summary(rows: &[Row], ref_modes: usize) -> String {
     out
 }
 
-/// The (method, integrator) pairs in chart order.
-const LINES: [(ModelKind, &str); 10] = [
-    (ModelKind::Rigid, "rk4"),
-    (ModelKind::Rigid, "dopri5"),
-    (ModelKind::Rigid, "exp_rk4"),
-    (ModelKind::Perturbation, "rk4"),
-    (ModelKind::Perturbation, "dopri5"),
-    (ModelKind::Perturbation, "exp_rk4"),
-    (ModelKind::Perturbation, "split"),
-    (ModelKind::Full, "rk4"),
-    (ModelKind::Full, "dopri5"),
-    (ModelKind::Full, "exp_rk4"),
-];
-
 pub fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Chart {
-    let series = LINES
-        .iter()
-        .map(|&(model, integ)| {
+    let series = lines()
+        .into_iter()
+        .map(|(model, method)| {
+            let integ = method.name;
             // In ladder order, coarse to fine (rows are in that order).
             let points: Vec<(f64, f64)> = rows
                 .iter()

@@ -1,0 +1,208 @@
+//! The scene parameter a stability map sweeps: its values, its label, and the scene (and body
+//! variant) at each value.
+
+use quasiflex_runtime::{Body, LoadProfile, Registry, Scene};
+
+/// What the map's rows vary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sweep {
+    /// Only the step (or tolerance): one map, a row per model and integrator.
+    Step,
+    /// The spin rate, rad/s ([`set_spin`]).
+    Spin,
+    /// The mode count: the body's registered variants.
+    Modes,
+    /// Every load amplitude × s ([`scale_loads`]).
+    Load,
+}
+
+impl Sweep {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sweep::Step => "step",
+            Sweep::Spin => "spin",
+            Sweep::Modes => "modes",
+            Sweep::Load => "load",
+        }
+    }
+
+    /// The parameter's axis label, with its unit.
+    pub fn label(self) -> &'static str {
+        match self {
+            Sweep::Step => "model + integrator",
+            Sweep::Spin => "spin rate ω (rad/s)",
+            Sweep::Modes => "mode count",
+            Sweep::Load => "load scale s (× the scene's amplitudes)",
+        }
+    }
+
+    /// Default values of the parameter (modes: every variant).
+    pub fn default_values(self) -> &'static [f64] {
+        match self {
+            Sweep::Step | Sweep::Modes => &[],
+            // The slew beam's first elastic frequency is ~90 rad/s; a modal model without
+            // geometric stiffening softens as ω² and diverges beyond it, reference included.
+            Sweep::Spin => &[0.0, 5.0, 10.0, 20.0, 40.0, 60.0, 80.0],
+            Sweep::Load => &[1.0, 10.0, 1e2, 1e3, 3e3, 1e4, 3e4],
+        }
+    }
+}
+
+/// One row of a map: the parameter's value, the body run and the scene at that value.
+pub struct Point {
+    pub value: f64,
+    pub body: &'static dyn Body,
+    pub scene: Scene,
+}
+
+/// Sets the spin rate of `scene` to `omega` (rad/s): the initial ω of a free scene.
+/// (A prescribed spin-up scene's law has a final rate; this is the one place to set it.)
+pub fn set_spin(scene: &mut Scene, omega: f64) {
+    scene.initial.omega = omega;
+}
+
+/// Multiplies every load amplitude of `scene` by `s` (a table's values, a sine's offset too).
+pub fn scale_loads(scene: &mut Scene, s: f64) {
+    for p in scene.loads.values_mut() {
+        match p {
+            LoadProfile::Constant { value } => *value *= s,
+            LoadProfile::Step { amplitude, .. }
+            | LoadProfile::BangBang { amplitude, .. }
+            | LoadProfile::SinePulse { amplitude, .. } => *amplitude *= s,
+            LoadProfile::Sine {
+                amplitude, offset, ..
+            } => {
+                *amplitude *= s;
+                *offset *= s;
+            }
+            LoadProfile::Table { points } => points.iter_mut().for_each(|p| p[1] *= s),
+        }
+    }
+}
+
+/// Whether any load of `scene` is non-zero somewhere (a load sweep needs one).
+fn has_load(scene: &Scene) -> bool {
+    let mut probe = scene.clone();
+    scale_loads(&mut probe, 0.0);
+    probe.loads != scene.loads
+}
+
+/// The map's rows for `sweep` on `scene` (from `path`, its body `body`): `values` overrides
+/// the default parameter values. Errors name the scene key that does not fit the sweep.
+pub fn points(
+    registry: &Registry,
+    scene: &Scene,
+    path: &str,
+    body: &'static dyn Body,
+    sweep: Sweep,
+    values: &[f64],
+) -> anyhow::Result<Vec<Point>> {
+    let values = if values.is_empty() {
+        sweep.default_values()
+    } else {
+        values
+    };
+    if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+        anyhow::bail!("--values: {v} is not a finite number");
+    }
+    let at = |value: f64, f: &dyn Fn(&mut Scene)| {
+        let mut s = scene.clone();
+        f(&mut s);
+        Point {
+            value,
+            body,
+            scene: s,
+        }
+    };
+    Ok(match sweep {
+        Sweep::Step => {
+            if !values.is_empty() {
+                anyhow::bail!("--values: `--sweep step` has no parameter to set");
+            }
+            vec![at(f64::NAN, &|_| {})]
+        }
+        Sweep::Spin => values.iter().map(|&w| at(w, &|s| set_spin(s, w))).collect(),
+        Sweep::Load => {
+            if !has_load(scene) {
+                return Err(scene
+                    .error_at(
+                        path,
+                        "loads",
+                        "`--sweep load` scales the scene's loads, and this scene has none \
+                         (add e.g. `[loads.torque]` with a non-zero amplitude)",
+                    )
+                    .into());
+            }
+            values
+                .iter()
+                .map(|&k| at(k, &|s| scale_loads(s, k)))
+                .collect()
+        }
+        Sweep::Modes => modes(registry, scene, path, body, values)?,
+    })
+}
+
+/// One row per mode-count variant of `body` (those in `values`, if given).
+fn modes(
+    registry: &Registry,
+    scene: &Scene,
+    path: &str,
+    body: &'static dyn Body,
+    values: &[f64],
+) -> anyhow::Result<Vec<Point>> {
+    let info = body.info();
+    let variants = registry.variants(info.base);
+    if variants.len() < 2 {
+        return Err(scene
+            .error_at(
+                path,
+                "body",
+                format!(
+                    "`--sweep modes` needs a body with several mode-count variants; `{}` has one \
+                     ({} modes; declare more with `variants: modes = [...]` in {})",
+                    info.name, info.n_modes, info.source
+                ),
+            )
+            .into());
+    }
+    let own = info.n_modes;
+    let (q, p) = (scene.initial_q(own), scene.initial_p(own));
+    if q.iter().chain(&p).any(|v| *v != 0.0) {
+        return Err(scene
+            .error_at(
+                path,
+                "initial",
+                "`--sweep modes` runs bodies with different mode counts, so the scene must start \
+                 undeformed (initial.q = initial.p = 0)",
+            )
+            .into());
+    }
+    let mut out = Vec::new();
+    for v in variants {
+        let n = v.info().n_modes;
+        if values.is_empty() || values.contains(&(n as f64)) {
+            let mut s = scene.clone();
+            s.initial.q.clear();
+            s.initial.p.clear();
+            out.push(Point {
+                value: n as f64,
+                body: v,
+                scene: s,
+            });
+        }
+    }
+    out.sort_by_key(|p| p.body.info().n_modes);
+    if let Some(v) = values.iter().find(|v| !out.iter().any(|p| p.value == **v)) {
+        anyhow::bail!(
+            "--values: `{}` has no {v}-mode variant (it has {})",
+            info.base,
+            registry
+                .variants(info.base)
+                .iter()
+                .map(|b| b.info().n_modes.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(out)
+}
