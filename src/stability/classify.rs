@@ -155,7 +155,8 @@ pub fn errors(run: &Trace, reference: &Trace, length: f64) -> Errors {
         .iter()
         .zip(&reference.tip)
         .zip(&run.t)
-        .find(|((a, b), _)| !((*a - *b).abs() <= DIVERGED_TIP * scale))
+        // A NaN tip has grown too.
+        .find(|((a, b), _)| (*a - *b).abs() > DIVERGED_TIP * scale || a.is_nan())
         .map(|(_, t)| *t);
     Errors {
         tip_rel: max_diff(&run.tip, &reference.tip) / scale,
@@ -172,5 +173,61 @@ pub fn completed(e: &Errors, tol: f64) -> Class {
         Class::Accurate
     } else {
         Class::Inaccurate
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace(tip: &[f64], theta: &[f64]) -> Trace {
+        Trace {
+            t: (0..tip.len()).map(|k| k as f64).collect(),
+            theta: theta.to_vec(),
+            tip: tip.to_vec(),
+        }
+    }
+
+    #[test]
+    fn failures_are_classed_by_variant() {
+        let kind = |e: IntegrateError| failure(&SimulateError::Integrate(e));
+        assert_eq!(
+            kind(IntegrateError::NonFinite {
+                t: 1.5,
+                what: "state".into()
+            }),
+            (Failure::BlowUp, Some(1.5))
+        );
+        assert_eq!(
+            kind(IntegrateError::StepSizeTooSmall { t: 2.0, h: 1e-20 }),
+            (Failure::StepLimit, Some(2.0))
+        );
+        assert_eq!(
+            kind(IntegrateError::MaxSteps {
+                t: 3.0,
+                max_steps: 10
+            }),
+            (Failure::StepLimit, Some(3.0))
+        );
+    }
+
+    #[test]
+    fn errors_grow_and_classes() {
+        let reference = trace(&[0.0, 1e-3, -2e-3], &[0.0, 0.1, 0.2]);
+        // Tip off by 1e-5 m of max|tip| 2e-3 m: 0.5 %; θ off by 1e-3 rad.
+        let close = trace(&[0.0, 1e-3 + 1e-5, -2e-3], &[0.0, 0.101, 0.2]);
+        let e = errors(&close, &reference, 2.0);
+        assert!((e.tip_rel - 5e-3).abs() < 1e-12 && (e.theta - 1e-3).abs() < 1e-12);
+        assert_eq!(completed(&e, 1e-2), Class::Accurate);
+        assert_eq!(completed(&e, 1e-3), Class::Inaccurate);
+        // Past 10 × max|tip| at the third output time, and NaN (ignored by max) at the second.
+        let grown = trace(&[0.0, f64::NAN, 1.0], &[0.0, 0.1, 0.2]);
+        let e = errors(&grown, &reference, 2.0);
+        assert_eq!(e.grew_at, Some(1.0));
+        assert_eq!(completed(&e, 1e-2), Class::Failed(Failure::BlowUp));
+        // A tip of round-off size is measured against TIP_FLOOR · ℓ, not against itself.
+        let tiny = trace(&[1e-20, 0.0, 0.0], &[0.0; 3]);
+        let e = errors(&trace(&[0.0; 3], &[0.0; 3]), &tiny, 2.0);
+        assert!(e.grew_at.is_none() && e.tip_rel == 1e-20 / (TIP_FLOOR * 2.0));
     }
 }

@@ -569,8 +569,13 @@ fn write_outputs(out: &Path, csv: &[u8], figures: &[(String, MapFigure)]) -> any
         files.push(format!("{stem}.svg"));
         files.push(format!("{stem}.png"));
     }
-    // The CSV last: it is what a reader of `out` checks first.
-    files.rotate_left(1);
+    // Nothing is renamed unless every destination can take a file.
+    if let Some(f) = files.iter().find(|f| out.join(f).is_dir()) {
+        bail!(
+            "cannot write {}: a directory is in the way",
+            out.join(f).display()
+        );
+    }
     for f in &files {
         std::fs::rename(stage.0.join(f), out.join(f))
             .with_context(|| format!("writing {}", out.join(f).display()))?;

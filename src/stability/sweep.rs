@@ -206,3 +206,60 @@ fn modes(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scale_loads_scales_every_profile_and_nothing_else() {
+        let text = r#"
+body = "b"
+duration = 4.0
+output_interval = 0.01
+model = "full"
+[integrator]
+method = "rk4"
+step = 1e-3
+[initial]
+omega = 1.5
+[loads.a]
+kind = "bang_bang"
+amplitude = 0.9
+duration = 4.0
+[loads.b]
+kind = "sine"
+amplitude = 2.0
+frequency = 1.0
+offset = 0.5
+[loads.c]
+kind = "table"
+points = [[0.0, 1.0], [1.0, -3.0]]
+[loads.d]
+kind = "sine_pulse"
+amplitude = 1.0
+period = 2.0
+"#;
+        let scene = Scene::from_toml_str(text, "s.toml").unwrap();
+        let mut scaled = scene.clone();
+        scale_loads(&mut scaled, 3.0);
+        for (name, p) in &scene.loads {
+            let q = &scaled.loads[name];
+            for k in 0..=40 {
+                let t = 0.1 * k as f64;
+                let (a, b) = (q.value(t), 3.0 * p.value(t));
+                assert!(
+                    (a - b).abs() <= 1e-15 * b.abs(),
+                    "{name} at {t}: {a} vs {b}"
+                );
+            }
+        }
+        assert_eq!(scaled.initial, scene.initial);
+        assert!(has_load(&scene));
+        let mut none = scene.clone();
+        scale_loads(&mut none, 0.0);
+        assert!(!has_load(&none));
+        set_spin(&mut none, 7.0);
+        assert_eq!(none.initial.omega, 7.0);
+    }
+}
