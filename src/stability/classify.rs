@@ -137,9 +137,10 @@ impl Errors {
     }
 }
 
-/// Tip deflections below this fraction of the body's length `ℓ` are round-off (a mode the
-/// loads do not excite): the tip scale is at least this much.
-pub const TIP_FLOOR: f64 = 1e-9;
+/// Tip errors are measured against at least this fraction of the body's length `ℓ`: a
+/// reference that hardly deflects (a mode the loads do not excite, max|tip| ~1e-20 m) would
+/// otherwise class an adaptive run's tolerance-sized noise as growth.
+pub const TIP_FLOOR: f64 = 1e-6;
 
 /// The scale of tip errors: the reference's largest |tip|, at least [`TIP_FLOOR`] · `length`.
 pub fn tip_scale(reference: &Trace, length: f64) -> f64 {
@@ -227,6 +228,7 @@ mod tests {
         assert_eq!(completed(&e, 1e-2), Class::Failed(Failure::BlowUp));
         // A tip of round-off size is measured against TIP_FLOOR · ℓ, not against itself.
         let tiny = trace(&[1e-20, 0.0, 0.0], &[0.0; 3]);
+        assert_eq!(tip_scale(&tiny, 2.0), 2e-6);
         let e = errors(&trace(&[0.0; 3], &[0.0; 3]), &tiny, 2.0);
         assert!(e.grew_at.is_none() && e.tip_rel == 1e-20 / (TIP_FLOOR * 2.0));
     }
