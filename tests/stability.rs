@@ -140,6 +140,51 @@ fn rk4_fails_beyond_its_limit_and_is_stable_at_half_of_it() {
 }
 
 #[test]
+fn the_rk4_boundary_moves_with_the_mode_count() {
+    // ω_max of the 8- and 16-mode variants (closed form, as above): 2870 and 10 816 rad/s.
+    let scale = (700.0f64 / (2.7 * 2.0f64.powi(4))).sqrt();
+    let (w8, w16) = (
+        free_free_root(8).powi(2) * scale,
+        free_free_root(16).powi(2) * scale,
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("slew.toml");
+    std::fs::write(&scene, slew(0.5, 0.01, 0.9)).unwrap();
+    let out = dir.path().join("map");
+    ok(&[
+        "stability",
+        scene.to_str().unwrap(),
+        "--sweep",
+        "modes",
+        "--values",
+        "8,16",
+        "--integrators",
+        "rk4",
+        "--models",
+        "full",
+        "--steps",
+        "5e-4,2.5e-4",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let rows = rows(&out.join("stability.csv"));
+    assert_eq!(rows.len(), 4);
+    for r in &rows {
+        let h: f64 = r["setting"].parse().unwrap();
+        let w = if r["parameter"] == "8" { w8 } else { w16 };
+        assert_eq!(r["body"], format!("planar_beam_n{}", r["parameter"]));
+        // 5e-4 s is 1.9 × the 16-mode limit and 0.51 × the 8-mode one; 2.5e-4 s is below both.
+        let expect = if h * w > 2.0 * 2.0f64.sqrt() {
+            "blow-up"
+        } else {
+            "accurate"
+        };
+        assert_eq!(r["class"], expect, "h·ω_max = {}: {r:?}", h * w);
+    }
+    assert!(rows.iter().any(|r| r["class"] == "blow-up"));
+}
+
+#[test]
 fn load_sweep_drives_the_perturbation_model_out_and_the_csv_is_deterministic() {
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("slew.toml");
