@@ -46,7 +46,7 @@ pub const DEFAULT_STEPS: [f64; 9] = [1e-2, 5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-
 /// Default Dormand–Prince relative tolerances (atol = 1e-3 · rtol).
 pub const DEFAULT_RTOLS: [f64; 7] = [1e-1, 1e-2, 1e-3, 1e-4, 1e-6, 1e-8, 1e-10];
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub struct StabilityArgs {
     /// The scene file (TOML); its model and integrator are ignored.
     pub scene: PathBuf,
@@ -61,16 +61,18 @@ pub struct StabilityArgs {
     /// 40,60,80 rad/s; 1,10,100,1e3,3e3,1e4,3e4; every variant).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub values: Vec<f64>,
-    /// Fixed steps of the fixed-step schemes, s.
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_STEPS)]
+    /// Fixed steps of the fixed-step schemes, s (default: 1e-2,5e-3,2.5e-3,2e-3,1e-3,5e-4,
+    /// 2.5e-4,2e-4,1e-4).
+    #[arg(long, value_delimiter = ',')]
     pub steps: Vec<f64>,
-    /// Relative tolerances of the adaptive schemes (atol = 1e-3 · rtol).
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_RTOLS)]
+    /// Relative tolerances of the adaptive schemes, atol = 1e-3 · rtol (default: 1e-1,1e-2,
+    /// 1e-3,1e-4,1e-6,1e-8,1e-10).
+    #[arg(long, value_delimiter = ',')]
     pub rtols: Vec<f64>,
     /// A run is accurate if its error (tip relative to max|tip|, attitude in rad) is at most this.
     #[arg(long, default_value_t = 1e-2)]
     pub tol: f64,
-    /// Step budget of an adaptive run (accepted and rejected steps).
+    /// Step budget of an adaptive run.
     #[arg(long, default_value_t = 100_000)]
     pub max_steps: usize,
     /// Models to run (default all): rigid, perturbation, full.
@@ -262,6 +264,14 @@ fn value_label(sweep: Sweep, v: f64) -> String {
 
 pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
     let started = Instant::now();
+    let mut args = args.clone();
+    if args.steps.is_empty() {
+        args.steps = DEFAULT_STEPS.to_vec();
+    }
+    if args.rtols.is_empty() {
+        args.rtols = DEFAULT_RTOLS.to_vec();
+    }
+    let args = &args;
     let (scene, body, path) = load_scene(registry, &args.scene)?;
     check_settings("--steps", &args.steps)?;
     check_settings("--rtols", &args.rtols)?;
@@ -270,6 +280,18 @@ pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
     }
     if args.max_steps == 0 {
         bail!("--max-steps: must be at least 1");
+    }
+    // Fixed-step schemes cut each output interval into whole steps (`runtime::ode`): say so
+    // where that is not the step asked for, since the map is labelled with the latter.
+    let dt = scene.output_interval;
+    for &h in &args.steps {
+        let run = dt / ((dt / h) * (1.0 - 1e-12)).ceil().max(1.0);
+        if (run - h).abs() > 1e-9 * h {
+            eprintln!(
+                "note: h = {h:e} s does not divide the output interval {dt} s; fixed-step runs \
+                 use {run:e} s"
+            );
+        }
     }
     let models = parse_models(&args.models)?;
     let methods = parse_methods(&args.integrators)?;

@@ -8,11 +8,11 @@ use quasiflex_runtime::{Body, LoadProfile, Registry, Scene};
 pub enum Sweep {
     /// Only the step (or tolerance): one map, a row per model and integrator.
     Step,
-    /// The spin rate, rad/s ([`set_spin`]).
+    /// The spin rate, rad/s (a free scene's initial ω).
     Spin,
     /// The mode count: the body's registered variants.
     Modes,
-    /// Every load amplitude × s ([`scale_loads`]).
+    /// A scale s of every load amplitude.
     Load,
 }
 
