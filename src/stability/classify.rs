@@ -114,7 +114,9 @@ pub fn failure(e: &SimulateError) -> (Failure, Option<f64>) {
         },
         SimulateError::Driver(_)
         | SimulateError::StateSize { .. }
-        | SimulateError::SchemeNotForModel(_) => (Failure::Other, None),
+        | SimulateError::SchemeNotForModel(_)
+        | SimulateError::PrescribedNotForModel(_)
+        | SimulateError::PrescribedSingular => (Failure::Other, None),
     }
 }
 

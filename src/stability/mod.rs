@@ -57,8 +57,9 @@ pub struct StabilityArgs {
     /// Output directory (created if missing).
     #[arg(long)]
     pub out: PathBuf,
-    /// Parameter values: spin rates (rad/s), load scales, or mode counts (default: 0,5,10,20,
-    /// 40,60,80 rad/s; 1,10,100,1e3,3e3,1e4,3e4; every variant).
+    /// Parameter values: spin rates (rad/s), load scales, or mode counts (default: spin 1/6 …
+    /// 5/3 of the scene's rate, or 0,5,10,20,40,60,80 rad/s if it has none; load
+    /// 1,10,100,1e3,3e3,1e4,3e4; every variant).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub values: Vec<f64>,
     /// Fixed steps of the fixed-step schemes, s (default: 1e-2,5e-3,2.5e-3,2e-3,1e-3,5e-4,
@@ -301,13 +302,19 @@ pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
         let info = p.body.info();
         p.scene.validate(&path, info.n_modes, info.loads)?;
     }
+    // Prescribed rigid motion is run by the full and perturbation models, not by the rigid
+    // model or the split scheme: those cells are left out rather than failed.
+    let prescribed = scene.prescribed.is_active();
     let lines: Vec<(ModelKind, &'static Method)> = lines()
         .into_iter()
         .filter(|(m, method)| models.contains(m) && methods.contains(&method.name))
+        .filter(|(m, method)| !(prescribed && (*m == ModelKind::Rigid || method.name == "split")))
         .collect();
     if lines.is_empty() {
         bail!(
-            "no model runs any of the integrators asked for (the split scheme is the perturbation model's only)"
+            "no model runs any of the integrators asked for (the split scheme is the \
+             perturbation model's only; a scene with prescribed motion runs neither the rigid \
+             model nor the split scheme)"
         );
     }
     let settings = |m: &Method| match m.setting {

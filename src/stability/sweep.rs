@@ -1,6 +1,7 @@
 //! The scene parameter a stability map sweeps: its values, its label, and the scene (and body
 //! variant) at each value.
 
+use quasiflex_runtime::prescribed::AngleLaw;
 use quasiflex_runtime::{Body, LoadProfile, Registry, Scene};
 
 /// What the map's rows vary.
@@ -8,7 +9,7 @@ use quasiflex_runtime::{Body, LoadProfile, Registry, Scene};
 pub enum Sweep {
     /// Only the step (or tolerance): one map, a row per model and integrator.
     Step,
-    /// The spin rate, rad/s (a free scene's initial ω).
+    /// The spin rate, rad/s (a prescribed hub law's rate, else the initial ω).
     Spin,
     /// The mode count: the body's registered variants.
     Modes,
@@ -30,21 +31,36 @@ impl Sweep {
     pub fn label(self) -> &'static str {
         match self {
             Sweep::Step => "model + integrator",
-            Sweep::Spin => "spin rate ω (rad/s)",
+            Sweep::Spin => "spin rate (rad/s)",
             Sweep::Modes => "mode count",
             Sweep::Load => "load scale s (× the scene's amplitudes)",
         }
     }
 
-    /// Default values of the parameter (modes: every variant).
-    pub fn default_values(self) -> &'static [f64] {
+    /// Default values of the parameter for `scene` (modes: every variant). Spin: fractions
+    /// 1/6 … 5/3 of the scene's own rate where it has one (6 rad/s → 1, 2, 3, 4, 6, 8, 10),
+    /// else 0 … 80 rad/s (the slew beam's first elastic frequency is ~90 rad/s).
+    pub fn default_values(self, scene: &Scene) -> Vec<f64> {
         match self {
-            Sweep::Step | Sweep::Modes => &[],
-            // The slew beam's first elastic frequency is ~90 rad/s; a modal model without
-            // geometric stiffening softens as ω² and diverges beyond it, reference included.
-            Sweep::Spin => &[0.0, 5.0, 10.0, 20.0, 40.0, 60.0, 80.0],
-            Sweep::Load => &[1.0, 10.0, 1e2, 1e3, 3e3, 1e4, 3e4],
+            Sweep::Step | Sweep::Modes => Vec::new(),
+            Sweep::Spin => match spin(scene) {
+                Some(w) if w != 0.0 => [1.0, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0]
+                    .iter()
+                    .map(|k| k * w / 6.0)
+                    .collect(),
+                _ => vec![0.0, 5.0, 10.0, 20.0, 40.0, 60.0, 80.0],
+            },
+            Sweep::Load => vec![1.0, 10.0, 1e2, 1e3, 3e3, 1e4, 3e4],
         }
+    }
+}
+
+/// The scene's spin rate as [`set_spin`] sets it (`None`: the hub is held fixed).
+fn spin(scene: &Scene) -> Option<f64> {
+    match scene.prescribed.theta {
+        Some(AngleLaw::SpinUp { rate, .. } | AngleLaw::Spin { rate }) => Some(rate),
+        Some(AngleLaw::Fixed) => None,
+        None => Some(scene.initial.omega),
     }
 }
 
@@ -55,10 +71,16 @@ pub struct Point {
     pub scene: Scene,
 }
 
-/// Sets the spin rate of `scene` to `omega` (rad/s): the initial ω of a free scene.
-/// (A prescribed spin-up scene's law has a final rate; this is the one place to set it.)
-pub fn set_spin(scene: &mut Scene, omega: f64) {
-    scene.initial.omega = omega;
+/// Sets the spin rate of `scene` to `omega` (rad/s): the rate of a prescribed hub-angle law
+/// (a spin-up's final rate, a constant spin's rate), else the initial ω of a free scene.
+/// A hub held fixed has no rate to set: `Err` says so.
+pub fn set_spin(scene: &mut Scene, omega: f64) -> Result<(), &'static str> {
+    match &mut scene.prescribed.theta {
+        Some(AngleLaw::SpinUp { rate, .. } | AngleLaw::Spin { rate }) => *rate = omega,
+        Some(AngleLaw::Fixed) => return Err("the hub angle is prescribed fixed"),
+        None => scene.initial.omega = omega,
+    }
+    Ok(())
 }
 
 /// Multiplies every load amplitude of `scene` by `s` (a table's values, a sine's offset too).
@@ -97,11 +119,8 @@ pub fn points(
     sweep: Sweep,
     values: &[f64],
 ) -> anyhow::Result<Vec<Point>> {
-    let values = if values.is_empty() {
-        sweep.default_values()
-    } else {
-        values
-    };
+    let defaults = sweep.default_values(scene);
+    let values = if values.is_empty() { &defaults } else { values };
     if let Some(v) = values.iter().find(|v| !v.is_finite()) {
         anyhow::bail!("--values: {v} is not a finite number");
     }
@@ -121,7 +140,25 @@ pub fn points(
             }
             vec![at(f64::NAN, &|_| {})]
         }
-        Sweep::Spin => values.iter().map(|&w| at(w, &|s| set_spin(s, w))).collect(),
+        Sweep::Spin => {
+            if let Err(why) = set_spin(&mut scene.clone(), 0.0) {
+                return Err(scene
+                    .error_at(
+                        path,
+                        "prescribed.theta",
+                        format!("`--sweep spin` sets the spin rate, and {why}"),
+                    )
+                    .into());
+            }
+            values
+                .iter()
+                .map(|&w| {
+                    at(w, &|s| {
+                        let _ = set_spin(s, w);
+                    })
+                })
+                .collect()
+        }
         Sweep::Load => {
             if !has_load(scene) {
                 return Err(scene
@@ -151,7 +188,15 @@ fn modes(
     values: &[f64],
 ) -> anyhow::Result<Vec<Point>> {
     let info = body.info();
-    let variants = registry.variants(info.base);
+    // The variants with the scene's own equations (with or without geometric stiffening).
+    let mut variants: Vec<&'static dyn Body> = registry
+        .bodies()
+        .iter()
+        .copied()
+        .filter(|b| b.info().base == info.base && b.info().stiffening == info.stiffening)
+        .collect();
+    variants.sort_by_key(|b| b.info().n_modes);
+    variants.dedup_by_key(|b| b.info().n_modes);
     if variants.len() < 2 {
         return Err(scene
             .error_at(
@@ -178,7 +223,7 @@ fn modes(
             .into());
     }
     let mut out = Vec::new();
-    for v in variants {
+    for &v in &variants {
         let n = v.info().n_modes;
         if values.is_empty() || values.contains(&(n as f64)) {
             let mut s = scene.clone();
@@ -196,8 +241,7 @@ fn modes(
         anyhow::bail!(
             "--values: `{}` has no {v}-mode variant (it has {})",
             info.base,
-            registry
-                .variants(info.base)
+            variants
                 .iter()
                 .map(|b| b.info().n_modes.to_string())
                 .collect::<Vec<_>>()
@@ -259,7 +303,22 @@ period = 2.0
         let mut none = scene.clone();
         scale_loads(&mut none, 0.0);
         assert!(!has_load(&none));
-        set_spin(&mut none, 7.0);
+        set_spin(&mut none, 7.0).unwrap();
         assert_eq!(none.initial.omega, 7.0);
+        none.prescribed.theta = Some(AngleLaw::SpinUp {
+            rate: 6.0,
+            ramp: 15.0,
+        });
+        set_spin(&mut none, 4.0).unwrap();
+        assert_eq!(
+            none.prescribed.theta,
+            Some(AngleLaw::SpinUp {
+                rate: 4.0,
+                ramp: 15.0
+            })
+        );
+        assert_eq!(none.initial.omega, 7.0);
+        none.prescribed.theta = Some(AngleLaw::Fixed);
+        assert!(set_spin(&mut none, 4.0).is_err());
     }
 }
