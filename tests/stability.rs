@@ -261,6 +261,85 @@ fn load_sweep_drives_the_perturbation_model_out_and_the_csv_is_deterministic() {
     assert!(!names.iter().any(|n| n.contains("tmp")), "{names:?}");
 }
 
+/// The spin-up of `scenes/spinup_6.toml`, shortened: `law` is the hub's `[prescribed]` theta.
+fn spinup(law: &str) -> String {
+    format!(
+        r#"
+body = "spin_arm"
+duration = 1.0
+output_interval = 0.01
+model = "perturbation"
+
+[integrator]
+method = "dopri5"
+rtol = 1e-9
+atol = 1e-12
+
+[initial]
+
+[prescribed]
+theta = {law}
+r = "fixed"
+"#
+    )
+}
+
+#[test]
+fn a_spin_sweep_sets_the_prescribed_law_and_runs_the_models_that_take_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("spinup.toml");
+    std::fs::write(
+        &scene,
+        spinup(r#"{ law = "spin_up", rate = 6.0, ramp = 0.5 }"#),
+    )
+    .unwrap();
+    let out = dir.path().join("map");
+    let stdout = ok(&[
+        "stability",
+        scene.to_str().unwrap(),
+        "--sweep",
+        "spin",
+        "--integrators",
+        "exp_rk4,split",
+        "--steps",
+        "1e-2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let rows = rows(&out.join("stability.csv"));
+    // The default rates are 1/6 … 5/3 of the scene's 6 rad/s; the rigid model and the split
+    // scheme do not take prescribed motion and are left out.
+    let rates: Vec<&str> = rows.iter().map(|r| r["parameter"].as_str()).collect();
+    assert_eq!(
+        rates,
+        [
+            "1", "1", "2", "2", "3", "3", "4", "4", "6", "6", "8", "8", "10", "10"
+        ],
+        "{stdout}"
+    );
+    assert!(
+        rows.iter()
+            .all(|r| r["integrator"] == "exp_rk4" && r["model"] != "rigid")
+    );
+    // A hub held fixed has no rate to sweep: the error points at the law.
+    std::fs::write(&scene, spinup(r#"{ law = "fixed" }"#)).unwrap();
+    let o = quasiflex(&[
+        "stability",
+        scene.to_str().unwrap(),
+        "--sweep",
+        "spin",
+        "--out",
+        dir.path().join("fixed").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("spinup.toml:") && err.contains("prescribed.theta") && err.contains("fixed"),
+        "{err}"
+    );
+    assert!(files(&dir.path().join("fixed")).is_empty());
+}
+
 /// The files in `dir` (none if it does not exist).
 fn files(dir: &Path) -> Vec<String> {
     std::fs::read_dir(dir).map_or(Vec::new(), |d| {
