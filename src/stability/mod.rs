@@ -308,7 +308,10 @@ pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
     let lines: Vec<(ModelKind, &'static Method)> = lines()
         .into_iter()
         .filter(|(m, method)| models.contains(m) && methods.contains(&method.name))
-        .filter(|(m, method)| !(prescribed && (*m == ModelKind::Rigid || method.name == "split")))
+        .filter(|(m, method)| {
+            let split = matches!((method.scheme)(1e-3), Scheme::Split { .. });
+            !(prescribed && (*m == ModelKind::Rigid || split))
+        })
         .collect();
     if lines.is_empty() {
         bail!(
