@@ -7,8 +7,8 @@ use quasiflex_runtime::{IntegrateError, SimulateError};
 /// Why a run failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Failure {
-    /// The state became non-finite, or the deformation grew past [`DIVERGED_TIP`] × the
-    /// reference's largest |tip|.
+    /// The state became non-finite, or the tip error grew past `DIVERGED_TIP` (10) × the tip
+    /// scale ([`tip_scale`]).
     BlowUp,
     /// A validity monitor stopped the run (a [`SimulateError`] other than integration).
     MonitorStop,

@@ -3,10 +3,11 @@
 //! A grid over the step (or, for adaptive methods, the tolerance) and one scene parameter (the
 //! spin rate, a scale of every load amplitude, or the body's mode-count variant); each cell is
 //! run with each model (rigid, perturbation, full) and integrator of the chart's list
-//! ([`crate::chart::cases::METHODS`]) and classed ([`classify`]) as accurate, stable but
-//! inaccurate, or failed with its kind: blow-up (non-finite state, or the tip error past
-//! [`DIVERGED_TIP`] × the reference's largest |tip|), validity-monitor stop, step-size
-//! collapse or step budget, Newton failure.
+//! (`chart::cases::METHODS`; a scene with prescribed motion leaves out the rigid model and the
+//! split schemes, which do not run it) and classed ([`classify`]) as accurate, stable but
+//! inaccurate, or failed with its kind: blow-up (non-finite state, or a tip error past 10 ×
+//! the reference's largest |tip|, at least 1e-6 of the body's length), validity-monitor stop,
+//! step-size collapse or step budget, Newton failure.
 //!
 //! Each parameter value has its own reference, the chart's: the full model of the value's body
 //! (the scene's own, or the mode-count variant of the row) by exponential RK4 at h = 1e-4 s,
@@ -18,8 +19,9 @@
 //!
 //! Writes `stability.csv` (one row per cell, grid order, no timings: the same inputs give the
 //! same bytes), `maps.svg/.png` (every map) and, for a parameter sweep, `map_<model>_<integrator>
-//! .svg/.png` per map. Everything is written into a staging folder in `DIR` and renamed into
-//! place at the end, so an error or an interruption leaves no partial output.
+//! .svg/.png` per map. Nothing is written before every cell has run; then everything goes into
+//! a staging folder in `DIR` and is renamed into place, so an error or an interruption leaves
+//! no partial output.
 
 pub mod classify;
 mod map;
