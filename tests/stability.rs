@@ -440,13 +440,15 @@ fn a_failed_or_interrupted_run_leaves_no_partial_output() {
     );
     assert_eq!(files(&out), ["stability.csv"], "staging left behind");
 
-    // Killed while computing (the default grid of a mode sweep runs for many seconds):
-    // nothing is written before every cell has run.
+    // Killed while computing (the default grid of a mode sweep on the whole 6 s slew runs
+    // for half a minute): nothing is written before every cell has run.
+    let long = dir.path().join("slew6.toml");
+    std::fs::write(&long, slew(6.0, 0.01, 0.9)).unwrap();
     let out = dir.path().join("killed");
     let mut child = Command::new(env!("CARGO_BIN_EXE_quasiflex"))
         .args([
             "stability",
-            scene.to_str().unwrap(),
+            long.to_str().unwrap(),
             "--sweep",
             "modes",
             "--out",
