@@ -42,14 +42,12 @@ fn weighted_slopes(modes: usize, w: impl Fn(f64) -> f64) -> DMatrix<f64> {
     out
 }
 
+/// A generated `first_stiffness(y0, x0, ẋ0, u, K̂)`.
+type FirstStiffness<const NQ: usize> =
+    fn(&SVector<f64, 3>, &SVector<f64, 3>, &SVector<f64, 3>, &[f64], &mut SMatrix<f64, NQ, NQ>);
+
 fn elastic_stiffness<const NQ: usize>(
-    stiffness: fn(
-        &SVector<f64, 3>,
-        &SVector<f64, 3>,
-        &SVector<f64, 3>,
-        &[f64],
-        &mut SMatrix<f64, NQ, NQ>,
-    ),
+    stiffness: FirstStiffness<NQ>,
     x0: [f64; 3],
     xd0: [f64; 3],
 ) -> DMatrix<f64> {
