@@ -87,6 +87,11 @@ pub struct StabilityArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub jobs: Option<usize>,
+    /// Stop every cell's run at its first validity crossing (the scene's `[validity] action =
+    /// "stop"`), so that a model leaving its validity is a monitor-stop cell rather than a run
+    /// that warns and carries on. The reference keeps the scene's own action.
+    #[arg(long)]
+    pub stop_on_invalid: bool,
 }
 
 /// One cell: a parameter value (index into the points), a model and method, a setting.
@@ -206,8 +211,12 @@ fn run_cell(
     args: &StabilityArgs,
 ) -> CellResult {
     let mut trace = Trace::default();
+    let mut scene = p.scene.clone();
+    if args.stop_on_invalid {
+        scene.validity.action = quasiflex_runtime::ValidityAction::Stop;
+    }
     let sim = crate::run::simulate(
-        &p.scene,
+        &scene,
         path,
         p.body,
         c.model,
@@ -569,7 +578,8 @@ fn figures(
     ));
     for l in lines {
         out.push((
-            format!("map_{}_{}", model_name(l.0), l.1.name),
+            // No dot in a file stem: `gen_alpha_0.8` would lose its `.8` to the extension.
+            format!("map_{}_{}", model_name(l.0), l.1.name).replace('.', "_"),
             MapFigure {
                 title: title.clone(),
                 panels: vec![panel(l)],
