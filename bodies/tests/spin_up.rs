@@ -222,7 +222,7 @@ fn the_monitors_see_the_divergence_coming() {
     )
     .unwrap();
     let t = 17.0;
-    let e = ode.eval(t, &SVector::zeros()).unwrap();
+    let e = ode.eval(t, &SVector::zeros(), false).unwrap();
     let a = ode
         .frozen_matrix(t, &e.state.0, &e.state.1, &e.rates.1)
         .unwrap();

@@ -283,7 +283,7 @@ where
         t: f64,
         z: &SVector<f64, N>,
     ) -> Result<(SVector<f64, NY>, SVector<f64, NX>, [f64; 3]), RhsError> {
-        let (mut y, mut x) = split::<NY, NX, N>(z);
+        let (mut y, mut x) = crate::driver::FullOde::<M, L, NY, NX, N>::parts(z);
         let d = self.law.at(t, self.r0);
         overwrite(&mut y, &mut x, &d);
         let (xdot, m, f) = self.accelerations(t, &y, &x)?;
@@ -298,13 +298,13 @@ where
     }
 }
 
-fn split<const NY: usize, const NX: usize, const N: usize>(
-    z: &SVector<f64, N>,
-) -> (SVector<f64, NY>, SVector<f64, NX>) {
-    (
-        z.fixed_rows::<NY>(0).into_owned(),
-        z.fixed_rows::<NX>(NY).into_owned(),
-    )
+/// The loads' breakpoints and the law's, merged.
+fn breakpoints(loads: &impl Loads, law: &Prescription) -> Vec<f64> {
+    let mut b = loads.breakpoints();
+    b.extend(law.breakpoints());
+    b.sort_by(f64::total_cmp);
+    b.dedup();
+    b
 }
 
 impl<M, L, const NY: usize, const NX: usize, const N: usize> OdeSystem<N>
@@ -319,7 +319,7 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
-        let (mut y, mut x) = split::<NY, NX, N>(z);
+        let (mut y, mut x) = crate::driver::FullOde::<M, L, NY, NX, N>::parts(z);
         let d = self.law.at(t, self.r0);
         overwrite(&mut y, &mut x, &d);
         let mut ydot = SVector::<f64, NY>::zeros();
@@ -336,11 +336,7 @@ where
     }
 
     fn breakpoints(&self) -> Vec<f64> {
-        let mut b = self.loads.breakpoints();
-        b.extend(self.law.breakpoints());
-        b.sort_by(f64::total_cmp);
-        b.dedup();
-        b
+        breakpoints(&self.loads, &self.law)
     }
 }
 
@@ -445,12 +441,13 @@ where
         z
     }
 
-    /// Evaluates the model at `(t, z)`: the state with the law substituted, the rates and the
-    /// reactions.
+    /// Evaluates the model at `(t, z)`: the state with the law substituted, the rates and,
+    /// `with_reactions`, the reactions (zero otherwise: the integrator's evaluations skip them).
     pub fn eval(
         &mut self,
         t: f64,
         z: &SVector<f64, N>,
+        with_reactions: bool,
     ) -> Result<PerturbationEval<NY0, NX0, NY1, NX1>, RhsError> {
         let mut y0 = z.fixed_rows::<NY0>(0).into_owned();
         let mut x0 = z.fixed_rows::<NX0>(NY0).into_owned();
@@ -509,12 +506,14 @@ where
                 ydot1[k] = 0.0;
             }
         }
-        let r0 = self.m0r * xdot0 - applied0;
-        let r1 = self.m1 * xdot1 - rhs1;
         let mut reactions = [0.0; 3];
-        for k in 0..3 {
-            if d.mask[k] {
-                reactions[k] = r0[k] + r1[k];
+        if with_reactions {
+            let r0 = self.m0r * xdot0 - applied0;
+            let r1 = self.m1 * xdot1 - rhs1;
+            for k in 0..3 {
+                if d.mask[k] {
+                    reactions[k] = r0[k] + r1[k];
+                }
             }
         }
         Ok(PerturbationEval {
@@ -537,18 +536,14 @@ where
         z: &SVector<f64, N>,
         dz: &mut SVector<f64, N>,
     ) -> Result<(), RhsError> {
-        let e = self.eval(t, z)?;
+        let e = self.eval(t, z, false)?;
         *dz = Self::state(&e.rates);
         check_finite(dz, "ż")?;
         Ok(())
     }
 
     fn breakpoints(&self) -> Vec<f64> {
-        let mut b = self.loads.breakpoints();
-        b.extend(self.law.breakpoints());
-        b.sort_by(f64::total_cmp);
-        b.dedup();
-        b
+        breakpoints(&self.loads, &self.law)
     }
 }
 

@@ -770,15 +770,7 @@ where
             }
         }
     });
-    let result = match failure {
-        Some(e) => Err(e),
-        None => result,
-    };
-    let (o, violations) = watch.finish(result)?;
-    Ok(RunOutcome {
-        violations,
-        ..outcome(o, warnings)
-    })
+    finish_prescribed(watch, failure.map_or(result, Err), warnings)
 }
 
 /// The perturbation model with prescribed rigid motion ([`crate::prescribed`]); monitored as
@@ -845,7 +837,7 @@ where
     let layout = probe.layout(info.n_modes);
     let mut failure = None;
     let result = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
-        match probe.eval(t, z) {
+        match probe.eval(t, z, true) {
             Ok(e) => {
                 let (y0, x0, y1, x1) = &e.state;
                 let validity = body.validity(y0, x0, y1, x1);
@@ -875,10 +867,16 @@ where
             }
         }
     });
-    let result = match failure {
-        Some(e) => Err(e),
-        None => result,
-    };
+    finish_prescribed(watch, failure.map_or(result, Err), warnings)
+}
+
+/// A prescribed run's result: an evaluation failure the observer caught takes the place of the
+/// integrator's result, then the monitors' verdict.
+fn finish_prescribed<const N: usize>(
+    watch: Watch,
+    result: Result<Outcome<N>, IntegrateError>,
+    warnings: Vec<String>,
+) -> Result<RunOutcome, SimulateError> {
     let (o, violations) = watch.finish(result)?;
     Ok(RunOutcome {
         violations,
