@@ -107,6 +107,8 @@ enum Shapes {
     Beam(Vec<BeamMode>),
     /// φ_i = ξ^{i+1}/L^{i+1}, i = 1..=n.
     Polynomial(usize),
+    /// φ_k = sin((2k − 1)π ξ / 2L), k = 1..=n: the fixed–free rod.
+    Rod(usize),
 }
 
 /// Value and x-derivatives of every mode at one station.
@@ -148,6 +150,7 @@ impl ModeSet {
                     .collect(),
             ),
             Family::Polynomial { modes } => Shapes::Polynomial(modes),
+            Family::ClampedFreeRod { modes } => Shapes::Rod(modes),
         };
         ModeSet {
             shapes,
@@ -178,6 +181,9 @@ impl ModeSet {
         match &self.shapes {
             Shapes::Beam(m) => m.iter().map(|m| m.beta).collect(),
             Shapes::Polynomial(_) => Vec::new(),
+            Shapes::Rod(n) => (1..=*n)
+                .map(|k| (2 * k - 1) as f64 * std::f64::consts::PI / (2.0 * self.len))
+                .collect(),
         }
     }
 
@@ -208,6 +214,14 @@ impl ModeSet {
                     out.dphi.push(s * kf * t.powi(k - 1) / self.len);
                     out.ddphi
                         .push(s * kf * (kf - 1.0) * t.powi(k - 2) / (self.len * self.len));
+                }
+            }
+            Shapes::Rod(_) => {
+                for (beta, s) in self.wavenumbers().into_iter().zip(&self.scales) {
+                    let (sn, cs) = (beta * xi).sin_cos();
+                    out.phi.push(s * sn);
+                    out.dphi.push(s * beta * cs);
+                    out.ddphi.push(-s * beta * beta * sn);
                 }
             }
         }

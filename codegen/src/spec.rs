@@ -75,7 +75,7 @@ impl ScalarExpr {
 pub enum Motion {
     /// Rigid coordinates Rx, Ry, theta (rotation about z); transverse fields along body y.
     Planar,
-    /// Rigid coordinates R (3) and an orientation; not generated yet.
+    /// Rigid coordinates R (3) and a unit quaternion (4); declared as a [`SpatialBodySpec`].
     Spatial,
 }
 
@@ -121,6 +121,9 @@ pub enum Family {
     ClampedFreeBeam { modes: usize },
     /// xi^2, ..., xi^(modes+1) with xi = (x - start)/(end - start); not normalised.
     Polynomial { modes: usize },
+    /// `sin((2k − 1) π ξ / 2)`, k = 1..=modes, ξ = (x − start)/(end − start): the fixed–free
+    /// rod's (torsion, axial) eigenfunctions of a uniform rod, not normalised.
+    ClampedFreeRod { modes: usize },
 }
 
 impl Family {
@@ -128,7 +131,8 @@ impl Family {
         match *self {
             Family::FreeFreeBeam { modes }
             | Family::ClampedFreeBeam { modes }
-            | Family::Polynomial { modes } => modes,
+            | Family::Polynomial { modes }
+            | Family::ClampedFreeRod { modes } => modes,
         }
     }
 
@@ -138,17 +142,34 @@ impl Family {
             Family::FreeFreeBeam { .. } => Family::FreeFreeBeam { modes },
             Family::ClampedFreeBeam { .. } => Family::ClampedFreeBeam { modes },
             Family::Polynomial { .. } => Family::Polynomial { modes },
+            Family::ClampedFreeRod { .. } => Family::ClampedFreeRod { modes },
         }
     }
+}
+
+/// What a field's coordinate moves: the line transversally along a body axis, the section
+/// about the line's axis (torsion), or the line along its axis (axial).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FieldKind {
+    /// `transverse(y)`: displacement along body `direction`.
+    #[default]
+    Transverse,
+    /// `torsion`: rotation of the section about the line's axis (spatial appendages).
+    Torsion,
+    /// `axial`: displacement along the line's axis (spatial appendages).
+    Axial,
 }
 
 /// `field w: transverse(y) = free_free_beam(modes = 4);`
 #[derive(Clone, Debug, PartialEq)]
 pub struct FieldSpec {
     pub name: String,
+    /// The transverse direction; for torsion and axial fields the line's axis.
     pub direction: Axis,
     pub family: Family,
     pub span: SrcSpan,
+    /// Transverse for every planar field.
+    pub kind: FieldKind,
 }
 
 /// `hub { mass = .., inertia = .. }`: a rigid hub attached at the origin's station.
@@ -181,6 +202,24 @@ pub enum ForceDir {
     /// Force of fixed inertial direction X / Y.
     InertialX,
     InertialY,
+    /// Spatial bodies only: follower force along body z, fixed inertial direction Z.
+    BodyZ,
+    InertialZ,
+}
+
+impl ForceDir {
+    /// `(inertial, axis)`: whether the direction is fixed in the inertial frame, and which
+    /// axis of its frame it is.
+    pub fn parts(self) -> (bool, Axis) {
+        match self {
+            ForceDir::BodyX => (false, Axis::X),
+            ForceDir::BodyY => (false, Axis::Y),
+            ForceDir::BodyZ => (false, Axis::Z),
+            ForceDir::InertialX => (true, Axis::X),
+            ForceDir::InertialY => (true, Axis::Y),
+            ForceDir::InertialZ => (true, Axis::Z),
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -189,8 +228,16 @@ pub enum LoadKind {
     /// the material station `at`, where it also does work on the local rotation of the
     /// element (THEORY 3.2: `Q_i = φ_i'(x_P) τ` for in-plane bending).
     Torque { axis: Axis, at: Option<ScalarExpr> },
-    /// A point force at the material station `at` (line coordinate).
-    Force { dir: ForceDir, at: ScalarExpr },
+    /// A point force at the material station `at` (line coordinate); on a spatial body, of
+    /// the appendage `on` (`force(body_z) at right(s = L)`).
+    Force {
+        dir: ForceDir,
+        at: ScalarExpr,
+        on: Option<(String, SrcSpan)>,
+    },
+    /// Spatial bodies only: uniform gravity `u · dir` on every mass of the body (`dir` an
+    /// inertial direction), `gravity(inertial_z)`, magnitude in m/s².
+    Gravity { dir: ForceDir },
 }
 
 /// `load name: torque(z);` or `load name: force(body_y) at x = L;`. Its magnitude is an input
@@ -242,4 +289,77 @@ impl BodySpec {
         }
         spec
     }
+}
+
+/// `hub(mass = .., center = [..], inertia = [[..], [..], [..]])` of a spatial body: a rigid
+/// part with its mass, its centre and its inertia tensor about that centre (declared
+/// coordinates, symmetric).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialHub {
+    pub mass: ScalarExpr,
+    pub center: [ScalarExpr; 3],
+    pub inertia: [[ScalarExpr; 3]; 3],
+    pub span: SrcSpan,
+}
+
+/// `appendage right { root = [..]; direction = x; line s in 0.0 .. L; mass_per_length = ..;
+/// polar_mass_moment = ..; field ..; strain_energy = ..; }`: a straight line body whose material
+/// point at coordinate `s` sits at `root + (s − line.start) · direction` in declared coordinates.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Appendage {
+    pub name: String,
+    pub name_span: SrcSpan,
+    pub root: [ScalarExpr; 3],
+    /// The line's axis: a body axis and its sign (`direction = -x;` is `(X, -1.0)`).
+    pub direction: (Axis, f64),
+    pub line: LineDomain,
+    pub mass_per_length: ScalarExpr,
+    /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5); required by
+    /// a torsion field, zero when absent.
+    pub polar_mass_moment: Option<ScalarExpr>,
+    /// Transverse fields along the two body axes across the line, torsion, axial.
+    pub fields: Vec<FieldSpec>,
+    pub strain_energy: ScalarExpr,
+    pub span: SrcSpan,
+}
+
+/// A body declared with `motion: spatial;`: an optional rigid hub and one or more appendages,
+/// all positions in declared coordinates; the body frame's origin sits at `origin` (default
+/// the declared origin), so the frame-fixed coordinates of a point are `declared − origin`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialBodySpec {
+    pub name: String,
+    pub name_span: SrcSpan,
+    pub path: PathBuf,
+    pub params: Vec<Param>,
+    /// `origin: at([x, y, z]);`, when given.
+    pub origin: Option<[ScalarExpr; 3]>,
+    pub hub: Option<SpatialHub>,
+    /// In declaration order: the elastic coordinates are numbered appendage by appendage,
+    /// field by field within one, mode by mode within a field.
+    pub appendages: Vec<Appendage>,
+    pub loads: Vec<LoadSpec>,
+    /// As [`BodySpec::mode_variants`]: every field of every appendage gets the count.
+    pub mode_variants: Vec<usize>,
+    pub mode_variants_span: Option<SrcSpan>,
+}
+
+impl SpatialBodySpec {
+    /// The same body with every field's mode count set to `modes`.
+    pub fn with_modes(&self, modes: usize) -> SpatialBodySpec {
+        let mut spec = self.clone();
+        for ap in &mut spec.appendages {
+            for f in &mut ap.fields {
+                f.family = f.family.with_modes(modes);
+            }
+        }
+        spec
+    }
+}
+
+/// A parsed `.body` file of either motion kind.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Declared {
+    Planar(BodySpec),
+    Spatial(SpatialBodySpec),
 }

@@ -9,7 +9,9 @@ use super::{
 use crate::error::SourceError;
 use crate::modes::{ModeSet, ModeValues};
 use crate::quadrature::GaussLegendre;
-use crate::spec::{Axis, BodySpec, Family, FieldSpec, LoadKind, Motion, Origin, ScalarExpr};
+use crate::spec::{
+    Axis, BodySpec, Family, FieldKind, FieldSpec, ForceDir, LoadKind, Motion, Origin, ScalarExpr,
+};
 
 /// A station given in line coordinates must lie on [a, b]; a round-off excess of
 /// 1e-12·L is clamped.
@@ -49,6 +51,14 @@ pub(super) fn check_field<'a>(spec: &'a BodySpec, d: &mut Diags) -> Option<&'a F
             return None;
         }
     };
+    if f.kind != FieldKind::Transverse || matches!(f.family, Family::ClampedFreeRod { .. }) {
+        d.push(
+            f.span,
+            "a planar body's field is a transverse beam field; torsion, axial and rod families \
+             are for spatial appendages",
+        );
+        return None;
+    }
     if f.direction != Axis::Y {
         d.push(
             f.span,
@@ -309,8 +319,15 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
                     Some(at) => stations.push(station(&mut d, at)),
                 }
             }
-            LoadKind::Force { at, .. } => {
+            LoadKind::Force { at, dir, .. } => {
+                if matches!(dir, ForceDir::BodyZ | ForceDir::InertialZ) {
+                    d.push(l.span, "a planar body takes forces in its plane (x, y) only");
+                }
                 stations.push(station(&mut d, at));
+            }
+            LoadKind::Gravity { .. } => {
+                d.push(l.span, "gravity is declared on spatial bodies only");
+                stations.push(None);
             }
         }
     }
@@ -406,8 +423,9 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
                     axis: *axis,
                     at: s.map(|s| (s - x_o, modes.eval(s).dphi)),
                 },
-                // Unreachable: a force without a station was reported and returned above.
-                (LoadKind::Force { dir, .. }, None) => LoadPointKind::Force {
+                // Unreachable: a force without a station, or gravity, was reported and
+                // returned above.
+                (LoadKind::Force { dir, .. } | LoadKind::Gravity { dir }, _) => LoadPointKind::Force {
                     dir: *dir,
                     x: f64::NAN,
                     phi: Vec::new(),

@@ -42,7 +42,9 @@ pub fn quadrature_plan(family: Family) -> (usize, usize) {
     let n = family.modes();
     let order = match family {
         Family::Polynomial { .. } => (n + 3).clamp(8, 20),
-        Family::FreeFreeBeam { .. } | Family::ClampedFreeBeam { .. } => 8,
+        Family::FreeFreeBeam { .. }
+        | Family::ClampedFreeBeam { .. }
+        | Family::ClampedFreeRod { .. } => 8,
     };
     (order, 4 * n + 8)
 }

@@ -127,6 +127,7 @@ pub(super) fn parse_field(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
             direction,
             family,
             span,
+            kind: Default::default(),
         });
     }
     Ok(())
@@ -244,7 +245,7 @@ pub(super) fn parse_load(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
             expect_punct(input, '=', "expected `=` after the coordinate's name")?;
             let at = parse_expr(input, loc)?;
             (
-                LoadKind::Force { dir, at },
+                LoadKind::Force { dir, at, on: None },
                 Some((var.to_string(), loc.span(var.span()))),
             )
         }

@@ -299,7 +299,7 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
         let (at, place) = match &mut l.kind {
             LoadKind::Force { at, .. } => (at, "a force's station"),
             LoadKind::Torque { at: Some(at), .. } => (at, "a torque's station"),
-            LoadKind::Torque { at: None, .. } => continue,
+            LoadKind::Torque { at: None, .. } | LoadKind::Gravity { .. } => continue,
         };
         check_station(var, out);
         check_expr(at, &Scope { place, ..all }, out);

@@ -109,6 +109,9 @@ pub(super) fn inertial_form(
                         let ms = a.neg(s_th);
                         (a.mul2(ms, u), a.mul2(c_th, u))
                     }
+                    ForceDir::BodyZ | ForceDir::InertialZ => {
+                        return Err(format!("load `{}`: out of the plane", lp.name));
+                    }
                 };
                 for (kk, &g) in gy.iter().enumerate() {
                     let dx = a.diff(px_, g);

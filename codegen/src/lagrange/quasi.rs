@@ -160,6 +160,9 @@ pub(super) fn quasi_form(
                         (a.mul2(c_th, u), a.mul2(ms, u))
                     }
                     ForceDir::InertialY => (a.mul2(s_th, u), a.mul2(c_th, u)),
+                    ForceDir::BodyZ | ForceDir::InertialZ => {
+                        return Err(format!("load `{}`: out of the plane", lp.name));
+                    }
                 };
                 let power = {
                     let t1 = a.mul2(fbx, vx_pt);
