@@ -27,6 +27,8 @@ pub(super) struct Scope<'a> {
     pub(super) line_value: Option<f64>,
     /// The field name and (w, dx(w), dx2(w)), in the strain energy only.
     pub(super) field: Option<(&'a str, [f64; 3])>,
+    /// Several fields at once (a spatial appendage's strain energy), when `field` is `None`.
+    pub(super) fields: &'a [(&'a str, [f64; 3])],
 }
 
 impl<'a> Scope<'a> {
@@ -37,6 +39,7 @@ impl<'a> Scope<'a> {
             line_var,
             line_value: None,
             field: None,
+            fields: &[],
         }
     }
 
@@ -44,6 +47,7 @@ impl<'a> Scope<'a> {
         Scope {
             line_value: Some(x),
             field: None,
+            fields: &[],
             ..*self
         }
     }
@@ -136,6 +140,23 @@ pub(super) fn eval(e: &ScalarExpr, sc: &Scope) -> Result<f64, EvalError> {
             }
         }
         ScalarExpr::FieldDeriv { field, order, span } => match sc.field {
+            None if !sc.fields.is_empty() => match sc.fields.iter().find(|(n, _)| n == field) {
+                Some((_, vals)) => match vals.get(usize::from(*order)) {
+                    Some(v) => *v,
+                    None => {
+                        return Err(diag(
+                            *span,
+                            "only w, dx(w) and dx2(w) may appear in strain_energy",
+                        ));
+                    }
+                },
+                None => {
+                    return Err(diag(
+                        *span,
+                        format!("unknown field `{field}` (not a field of this appendage)"),
+                    ));
+                }
+            },
             None => {
                 return Err(diag(
                     *span,

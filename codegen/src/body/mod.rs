@@ -9,6 +9,7 @@ mod eval;
 mod foreshorten;
 mod integrate;
 mod linalg;
+mod spatial;
 mod strain;
 #[cfg(test)]
 mod tests;
@@ -17,6 +18,10 @@ use crate::modes::ModeSet;
 use crate::spec::{Axis, Family, ForceDir};
 pub use foreshorten::Foreshortening;
 pub use integrate::{integrate, integrate_variant};
+pub use spatial::{
+    AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad, SpatialLoadKind,
+    SpatialPoint, integrate_spatial,
+};
 pub(crate) use linalg::cholesky;
 
 /// Largest number of modes accepted per field (the parser's limit too, from `spec`): it also
