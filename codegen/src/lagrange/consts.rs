@@ -3,18 +3,96 @@
 //! values.
 
 use super::BodyConst;
-use crate::body::BodyIntegrals;
+use crate::body::{BodyIntegrals, SpatialIntegrals};
 use crate::expr::{Arena, Id, Sym};
 use std::collections::BTreeMap;
 
+/// The integrals the constants are read from.
+#[derive(Clone, Copy)]
+pub(super) enum Source<'b> {
+    Planar(&'b BodyIntegrals),
+    Spatial(&'b SpatialIntegrals),
+}
+
 /// Builds body constants from the quadrature, pruning structural zeros.
 pub(super) struct Consts<'b> {
-    pub(super) body: &'b BodyIntegrals,
+    pub(super) source: Source<'b>,
     pub(super) list: Vec<BodyConst>,
     pub(super) by_key: BTreeMap<(String, Vec<usize>), Id>,
 }
 
 impl<'b> Consts<'b> {
+    pub(super) fn new(source: Source<'b>) -> Self {
+        Consts {
+            source,
+            list: Vec::new(),
+            by_key: BTreeMap::new(),
+        }
+    }
+
+    /// The planar body (the planar derivation's tables only exist for it).
+    pub(super) fn planar(&self) -> &'b BodyIntegrals {
+        match self.source {
+            Source::Planar(b) => b,
+            Source::Spatial(_) => unreachable!("a planar table asked of a spatial body"),
+        }
+    }
+
+    fn spatial(&self) -> &'b SpatialIntegrals {
+        match self.source {
+            Source::Spatial(b) => b,
+            Source::Planar(_) => unreachable!("a spatial table asked of a planar body"),
+        }
+    }
+
+    /// `∫ X^e0 Y^e1 Z^e2 Π φ_modes dm` of a spatial body as a named constant: `M_TOTAL`,
+    /// `S_O[c]`, `SS_O[i][j]` (`∫ s_i s_j dm`, hub included), `PHI_BAR[k]`, `PHI_S[c][k]`
+    /// (`∫ s_c φ_k dm`), `M_PP[k][l]`, and `MOMENT_X.Y.Z.` beyond.
+    pub(super) fn moment3(&mut self, a: &mut Arena, e: [u32; 3], modes: &[usize]) -> Result<Id, String> {
+        let v = self.spatial().moment(e, modes)?;
+        let mut ms = modes.to_vec();
+        ms.sort_unstable();
+        let mut axes = Vec::new();
+        for c in 0..3 {
+            for _ in 0..e[c] {
+                axes.push(c);
+            }
+        }
+        Ok(match (axes.as_slice(), ms.as_slice()) {
+            ([], []) => self.get(a, "M_TOTAL", &[], v),
+            ([c], []) => self.get(a, "S_O", &[*c], v),
+            ([i, j], []) => self.get(a, "SS_O", &[*i, *j], v),
+            ([], [k]) => self.get(a, "PHI_BAR", &[*k], v),
+            ([c], [k]) => self.get(a, "PHI_S", &[*c, *k], v),
+            ([], [k, l]) => self.get(a, "M_PP", &[*k, *l], v),
+            _ => {
+                let table = format!("MOMENT_X{}Y{}Z{}", e[0], e[1], e[2]);
+                self.get(a, &table, &ms, v)
+            }
+        })
+    }
+
+    /// `∫ D^e Π ψ_modes dJ_p` (rotary inertia of the sections about their axes `D`):
+    /// `JP_DD[i][j]`, `JP_DPSI[c][k]`, `JP_PSI[k][l]`.
+    pub(super) fn rot_moment3(&mut self, a: &mut Arena, e: [u32; 3], modes: &[usize]) -> Result<Id, String> {
+        let v = self.spatial().rot_moment(e, modes);
+        let mut ms = modes.to_vec();
+        ms.sort_unstable();
+        let mut axes = Vec::new();
+        for c in 0..3 {
+            for _ in 0..e[c] {
+                axes.push(c);
+            }
+        }
+        match (axes.as_slice(), ms.as_slice()) {
+            ([i, j], []) => Ok(self.get(a, "JP_DD", &[*i, *j], v)),
+            ([c], [k]) => Ok(self.get(a, "JP_DPSI", &[*c, *k], v)),
+            ([], [k, l]) => Ok(self.get(a, "JP_PSI", &[*k, *l], v)),
+            ([], []) => Ok(self.get(a, "JP_TOTAL", &[], v)),
+            _ => Err("a rotary integrand beyond second degree".into()),
+        }
+    }
+
     /// A named constant, or the number 0 for a structural zero (the body integrals return
     /// those as exact zeros, see `BodyIntegrals::moment`).
     pub(super) fn get(&mut self, a: &mut Arena, table: &str, index: &[usize], value: f64) -> Id {
@@ -44,7 +122,7 @@ impl<'b> Consts<'b> {
 
     /// `∫ X^k Π φ_modes dm` as a named constant (THEORY S1 names where there is one).
     fn moment(&mut self, a: &mut Arena, k: u32, modes: &[usize]) -> Id {
-        let (v, _) = self.body.moment(k, modes);
+        let (v, _) = self.planar().moment(k, modes);
         let mut ms = modes.to_vec();
         ms.sort_unstable();
         match (k, ms.as_slice()) {
@@ -53,7 +131,7 @@ impl<'b> Consts<'b> {
             // The hub's rotary inertia rotates with the frame: it adds to ∫X²dm wherever that
             // appears (only beside ω² in T and ω in H), see the module notes.
             (2, []) => {
-                let hub = self.body.hub_inertia;
+                let hub = self.planar().hub_inertia;
                 self.get(a, "I_O", &[], v + hub)
             }
             (0, [i]) => self.get(a, "PHI_BAR", &[*i], v),
@@ -71,11 +149,11 @@ impl Consts<'_> {
     /// `∫ X^k G_ij dm` as a named constant (`FORE_X<k>[i][j]`).
     fn fore_moment(&mut self, a: &mut Arena, k: u32, i: usize, j: usize) -> Id {
         let fore = self
-            .body
+            .planar()
             .foreshortening
             .as_ref()
             .expect("foreshortening symbols only exist for a body with its tables");
-        let (v, _) = self.body.fore_moment(fore, k, i, j);
+        let (v, _) = self.planar().fore_moment(fore, k, i, j);
         self.get(a, &format!("FORE_X{k}"), &[i, j], v)
     }
 }
@@ -203,11 +281,11 @@ pub(super) fn station_modes(a: &mut Arena, c: &mut Consts, name: &str, phi: &[f6
 /// The foreshortening `G_ij` at a load's station as named constants (`FORE_AT_<LOAD>`), `n×n`;
 /// empty without geometric stiffening.
 pub(super) fn station_fore(a: &mut Arena, c: &mut Consts, name: &str, k: usize) -> Vec<Id> {
-    let Some(fore) = c.body.foreshortening.as_ref() else {
+    let Some(fore) = c.planar().foreshortening.as_ref() else {
         return Vec::new();
     };
     let g = fore.loads[k].clone();
-    let n = c.body.n_modes;
+    let n = c.planar().n_modes;
     let table = format!("FORE_AT_{}", name.to_uppercase());
     (0..n * n)
         .map(|ij| {

@@ -3,17 +3,18 @@
 //! energies in ε and the momenta, factoring for emission, the build-time solves and the full
 //! model's Jacobian.
 
-use super::consts::{Consts, PointSyms};
+use super::consts::{Consts, PointSyms, Source};
 use super::energy::{expand_energies, momentum};
 use super::form::{build_form, first_order_part};
 use super::inertial::inertial_form;
 use super::jacobian::full_jacobian;
 use super::quasi::quasi_form;
 use super::solve::{first_order_accel, perturbation_rates, schur_solve};
-use super::{PlanarModel, ids};
-use crate::body::BodyIntegrals;
+use super::rigid::RigidMotion;
+use super::spatial::{SpatialPointSyms, spatial_quasi_form};
+use super::{PlanarModel, SpatialModel, ids};
+use crate::body::{BodyIntegrals, SpatialIntegrals};
 use crate::expr::{Arena, Sym};
-use std::collections::BTreeMap;
 
 /// Derives every equation of a planar body from its integrals.
 pub fn derive_planar(
@@ -22,11 +23,7 @@ pub fn derive_planar(
 ) -> Result<PlanarModel, String> {
     let n = body.n_modes;
     let mut a = Arena::new();
-    let mut c = Consts {
-        body,
-        list: Vec::new(),
-        by_key: BTreeMap::new(),
-    };
+    let mut c = Consts::new(Source::Planar(body));
     let g = match body.foreshortening {
         Some(_) => {
             let mut g = Vec::with_capacity(n * n);
@@ -58,6 +55,7 @@ pub fn derive_planar(
     let (t_quasi, potential) = (quasi_eqs.t, quasi_eqs.potential);
     let quasi = build_form(
         &mut a,
+        RigidMotion::Planar,
         quasi_eqs.syms.clone(),
         quasi_eqs.rows.clone(),
         quasi_eqs.kin.clone(),
@@ -65,6 +63,7 @@ pub fn derive_planar(
     );
     let inertial = build_form(
         &mut a,
+        RigidMotion::Planar,
         inertial_eqs.syms,
         inertial_eqs.rows,
         inertial_eqs.kin,
@@ -72,7 +71,7 @@ pub fn derive_planar(
     );
 
     // ---------------- energies in ε and momenta
-    let energies = expand_energies(&mut a, &quasi, t_quasi, potential);
+    let energies = expand_energies(&mut a, RigidMotion::Planar, &quasi, t_quasi, potential);
     let momentum = momentum(&mut a, &mut c, &pts, &quasi_eqs)?;
 
     // What is emitted is factored (grouped sums, fewer multiplications); the residual rows
@@ -96,7 +95,7 @@ pub fn derive_planar(
     }
 
     let schur = schur_solve(&mut a, &c.list, &quasi, n);
-    let momentum_1 = momentum.map(|m| first_order_part(&mut a, &quasi, m));
+    let momentum_1 = momentum.map(|m| first_order_part(&mut a, RigidMotion::Planar, &quasi, m));
     quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
     let perturbation_rates = perturbation_rates(&mut a, &c.list, &quasi);
     let full_jacobian = full_jacobian(&mut a, &quasi);
@@ -115,6 +114,63 @@ pub fn derive_planar(
         momentum,
         momentum_1,
         schur,
+        perturbation_rates,
+        full_jacobian,
+    })
+}
+
+/// Derives every equation of a spatial body from its integrals: the same stages as the
+/// plane's (Hamel's rows in vector form, the zero/first-order split by the expansion of
+/// [`super::form`], the build-time solves, the Jacobian), with the quaternion attitude.
+pub fn derive_spatial(
+    body: &SpatialIntegrals,
+    load_names_in_order: &[String],
+) -> Result<SpatialModel, String> {
+    let n = body.n_modes;
+    let mut a = Arena::new();
+    let mut c = Consts::new(Source::Spatial(body));
+    let pts = SpatialPointSyms::new(&mut a, n);
+    let load_syms: Vec<Sym> = load_names_in_order
+        .iter()
+        .map(|l| a.symbol(&format!("u_{l}")))
+        .collect();
+    let eqs = spatial_quasi_form(&mut a, &mut c, &pts, body, &load_syms)?;
+    let motion = RigidMotion::Spatial;
+    let mut quasi = build_form(&mut a, motion, eqs.syms.clone(), eqs.rows, eqs.kin, eqs.t);
+    let energies = expand_energies(&mut a, motion, &quasi, eqs.t, eqs.potential);
+    for v in [
+        &mut quasi.mass,
+        &mut quasi.forcing,
+        &mut quasi.zero.forcing,
+        &mut quasi.zero.elastic_load,
+        &mut quasi.first.damping,
+        &mut quasi.first.stiffness,
+        &mut quasi.first.forcing,
+    ] {
+        for e in v.iter_mut() {
+            *e = a.factor(*e);
+        }
+    }
+    let momentum_1 = eqs
+        .momentum
+        .iter()
+        .map(|&m| first_order_part(&mut a, motion, &quasi, m))
+        .collect();
+    quasi.first.accel = first_order_accel(&mut a, &c.list, &quasi);
+    let perturbation_rates = perturbation_rates(&mut a, &c.list, &quasi);
+    let full_jacobian = full_jacobian(&mut a, &quasi);
+    Ok(SpatialModel {
+        arena: a,
+        name: body.name.clone(),
+        n_modes: n,
+        load_names: load_names_in_order.to_vec(),
+        load_syms,
+        consts: c.list,
+        quasi,
+        potential: eqs.potential,
+        energies,
+        momentum: eqs.momentum,
+        momentum_1,
         perturbation_rates,
         full_jacobian,
     })

@@ -3,21 +3,42 @@
 
 use super::consts::{Consts, PointSyms, integrate, truncate_degree};
 use super::quasi::Quasi;
+use super::rigid::RigidMotion;
 use super::{Energies, Form};
 use crate::expr::{Arena, Id};
 use std::collections::BTreeMap;
 
 /// `T(z0 + ε z1)` and `V(z0 + ε z1)` expanded to second order in ε (THEORY 4.2).
-pub(super) fn expand_energies(a: &mut Arena, form: &Form, t: Id, v: Id) -> Energies {
+pub(super) fn expand_energies(
+    a: &mut Arena,
+    motion: RigidMotion,
+    form: &Form,
+    t: Id,
+    v: Id,
+) -> Energies {
     let eps = a.symbol("eps");
     let e = a.sym(eps);
     let (s, z, f) = (&form.syms, &form.zero.syms, &form.first.syms);
     let mut map = BTreeMap::new();
-    for (all, zs, fs) in [(&s.y, &z.y, &f.y), (&s.x, &z.x, &f.x)] {
+    // In space the first-order coordinates have one fewer rigid entry (π1 for the quaternion);
+    // the energies do not depend on the attitude, which stays at its zero-order value.
+    let (nyr, nxr) = (motion.ny(), motion.nx());
+    let shift = nyr - motion.first_names().map_or(nyr, <[_]>::len);
+    for (gi, (all, zs, fs)) in [(&s.y, &z.y, &f.y), (&s.x, &z.x, &f.x)]
+        .into_iter()
+        .enumerate()
+    {
+        let nr = if gi == 0 { nyr } else { nxr };
         for (k, &sym) in all.iter().enumerate() {
-            let one = a.sym(fs[k]);
+            if motion == RigidMotion::Spatial && gi == 0 && (3..7).contains(&k) {
+                let to = a.sym(zs[k]);
+                map.insert(sym, to);
+                continue;
+            }
+            let k1 = if gi == 0 && k >= nr { k - shift } else { k };
+            let one = a.sym(fs[k1]);
             let pert = a.mul2(e, one);
-            let to = if k < 3 {
+            let to = if k < nr {
                 let zero = a.sym(zs[k]);
                 a.add2(zero, pert)
             } else {

@@ -2,6 +2,7 @@
 //! mass matrix and forcing read off by differentiation, the zero-order motion (`q0 = p0 = 0`)
 //! and the first order as the directional derivative at it (THEORY 4.7, rule 1).
 
+use super::rigid::RigidMotion;
 use super::{FirstOrder, Form, StateSyms, ZeroOrder};
 use crate::expr::{Arena, Id, Sym};
 use std::collections::BTreeMap;
@@ -17,22 +18,10 @@ fn jacobian(a: &mut Arena, rows: &[Id], vars: &[Sym]) -> Vec<Id> {
     out
 }
 
-/// Full, zero-order and first-order equations of one form from its residual rows.
-pub(super) fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id>, t: Id) -> Form {
-    let zero_acc: BTreeMap<Sym, Id> = s.xd.iter().map(|&v| (v, a.zero())).collect();
-    let mass = jacobian(a, &rows, &s.xd);
-    // Negations are distributed (expand) so the emitted forcing reads as loads minus terms.
-    let forcing: Vec<Id> = rows
-        .iter()
-        .map(|&r| {
-            let r0 = a.subs(r, &zero_acc);
-            let n = a.neg(r0);
-            a.expand(n)
-        })
-        .collect();
-
-    // Zero-order and first-order symbols.
-    // `theta` → `theta0`, `q_2` → `q1_2`.
+/// The zero- and first-order symbols of a form: rigid ones suffixed `0`, all suffixed `1`
+/// (`theta` → `theta0`, `q_2` → `q1_2`); in space the first-order rigid coordinates are `R1` and
+/// the small rotation `π1` instead (THEORY 4.6).
+fn order_syms(a: &mut Arena, motion: RigidMotion, s: &StateSyms) -> (StateSyms, StateSyms) {
     let sfx = |a: &mut Arena, v: &[Sym], order: &str| -> Vec<Sym> {
         v.iter()
             .map(|&x| {
@@ -45,35 +34,111 @@ pub(super) fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id
             })
             .collect()
     };
+    let (nyr, nxr) = (motion.ny(), motion.nx());
     let z = StateSyms {
-        y: sfx(a, &s.y[..3], "0"),
-        x: sfx(a, &s.x[..3], "0"),
-        xd: sfx(a, &s.xd[..3], "0"),
+        y: sfx(a, &s.y[..nyr], "0"),
+        x: sfx(a, &s.x[..nxr], "0"),
+        xd: sfx(a, &s.xd[..nxr], "0"),
+    };
+    let y1 = match motion.first_names() {
+        None => sfx(a, &s.y, "1"),
+        Some(rigid) => {
+            let mut v = super::rigid::declare(a, rigid);
+            v.extend(sfx(a, &s.y[nyr..], "1"));
+            v
+        }
     };
     let f = StateSyms {
-        y: sfx(a, &s.y, "1"),
+        y: y1,
         x: sfx(a, &s.x, "1"),
         xd: sfx(a, &s.xd, "1"),
     };
+    (z, f)
+}
 
-    // Expansion point: rigid states at their zero-order values, elastic ones at zero.
+/// The expansion point (rigid states at their zero-order values, elastic ones at zero) and
+/// the direction of the perturbation of every symbol of `(y, x, ẋ)` (`with_rates`: also `ẋ`).
+pub(super) fn expansion(
+    a: &mut Arena,
+    motion: RigidMotion,
+    s: &StateSyms,
+    z: &StateSyms,
+    f: &StateSyms,
+    with_rates: bool,
+) -> (BTreeMap<Sym, Id>, Vec<(Sym, Id)>) {
+    let (nyr, nxr) = (motion.ny(), motion.nx());
     let mut base = BTreeMap::new();
-    for (all, zs) in [(&s.y, &z.y), (&s.x, &z.x), (&s.xd, &z.xd)] {
+    let mut dir = Vec::new();
+    let groups: Vec<(&Vec<Sym>, &Vec<Sym>, usize)> = if with_rates {
+        vec![(&s.y, &z.y, nyr), (&s.x, &z.x, nxr), (&s.xd, &z.xd, nxr)]
+    } else {
+        vec![(&s.y, &z.y, nyr), (&s.x, &z.x, nxr)]
+    };
+    for &(all, zs, nr) in &groups {
         for (k, &v) in all.iter().enumerate() {
-            let to = if k < 3 { a.sym(zs[k]) } else { a.zero() };
+            let to = if k < nr { a.sym(zs[k]) } else { a.zero() };
             base.insert(v, to);
         }
     }
-    let mut dir = Vec::new();
-    for (all, fs) in [(&s.y, &f.y), (&s.x, &f.x), (&s.xd, &f.xd)] {
-        for (k, &v) in all.iter().enumerate() {
-            dir.push((v, a.sym(fs[k])));
+    let f_groups: Vec<(&Vec<Sym>, &Vec<Sym>)> = if with_rates {
+        vec![(&s.y, &f.y), (&s.x, &f.x), (&s.xd, &f.xd)]
+    } else {
+        vec![(&s.y, &f.y), (&s.x, &f.x)]
+    };
+    for (gi, &(all, fs)) in f_groups.iter().enumerate() {
+        match motion {
+            RigidMotion::Spatial if gi == 0 => {
+                // R additively; the quaternion along δe = ½ e0 ⊗ (0, π1); q additively.
+                for k in 0..3 {
+                    dir.push((all[k], a.sym(fs[k])));
+                }
+                let e0: Vec<Id> = z.y[3..7].iter().map(|&v| a.sym(v)).collect();
+                let pi: [Id; 3] = [3, 4, 5].map(|k| a.sym(fs[k]));
+                let de = super::rigid::quaternion_variation(a, &e0, &pi);
+                for k in 0..4 {
+                    dir.push((all[3 + k], de[k]));
+                }
+                for k in 7..all.len() {
+                    dir.push((all[k], a.sym(fs[k - 1])));
+                }
+            }
+            _ => {
+                for (k, &v) in all.iter().enumerate() {
+                    dir.push((v, a.sym(fs[k])));
+                }
+            }
         }
     }
+    (base, dir)
+}
+
+/// Full, zero-order and first-order equations of one form from its residual rows.
+pub(super) fn build_form(
+    a: &mut Arena,
+    motion: RigidMotion,
+    s: StateSyms,
+    rows: Vec<Id>,
+    kin: Vec<Id>,
+    t: Id,
+) -> Form {
+    let zero_acc: BTreeMap<Sym, Id> = s.xd.iter().map(|&v| (v, a.zero())).collect();
+    let mass = jacobian(a, &rows, &s.xd);
+    // Negations are distributed (expand) so the emitted forcing reads as loads minus terms.
+    let forcing: Vec<Id> = rows
+        .iter()
+        .map(|&r| {
+            let r0 = a.subs(r, &zero_acc);
+            let n = a.neg(r0);
+            a.expand(n)
+        })
+        .collect();
+    let (nyr, nxr) = (motion.ny(), motion.nx());
+    let (z, f) = order_syms(a, motion, &s);
+    let (base, dir) = expansion(a, motion, &s, &z, &f, true);
 
     // Zero order: rigid rows at q = p = 0; the elastic rows' residual is −d.
     let rows0: Vec<Id> = a.subs_all(&rows, &base);
-    let zero_rigid = &rows0[..3];
+    let zero_rigid = &rows0[..nxr];
     let zmass = jacobian(a, zero_rigid, &z.xd);
     let zacc: BTreeMap<Sym, Id> = z.xd.iter().map(|&v| (v, a.zero())).collect();
     let zforcing: Vec<Id> = zero_rigid
@@ -84,14 +149,14 @@ pub(super) fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id
             a.expand(n)
         })
         .collect();
-    let elastic_load: Vec<Id> = rows0[3..]
+    let elastic_load: Vec<Id> = rows0[nxr..]
         .iter()
         .map(|&r| {
             let n = a.neg(r);
             a.expand(n)
         })
         .collect();
-    let zkin: Vec<Id> = a.subs_all(&kin[..3], &base);
+    let zkin: Vec<Id> = a.subs_all(&kin[..nyr], &base);
 
     // First order: D E(z0)[z1] (THEORY 4.7, rule 1).
     let residual: Vec<Id> = rows
@@ -101,9 +166,12 @@ pub(super) fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id
     let fmass = jacobian(a, &residual, &f.xd);
     let fdamp = jacobian(a, &residual, &f.x);
     let fstiff = jacobian(a, &residual, &f.y);
-    let mut fforce = vec![a.zero(); 3];
+    let mut fforce = vec![a.zero(); nxr];
     fforce.extend_from_slice(&elastic_load);
-    let fkin: Vec<Id> = kin.iter().map(|&k| a.linearize(k, &base, &dir).1).collect();
+    let fkin: Vec<Id> = match motion {
+        RigidMotion::Planar => kin.iter().map(|&k| a.linearize(k, &base, &dir).1).collect(),
+        RigidMotion::Spatial => spatial_first_kinematics(a, &z, &f),
+    };
 
     Form {
         syms: s,
@@ -134,18 +202,26 @@ pub(super) fn build_form(a: &mut Arena, s: StateSyms, rows: Vec<Id>, kin: Vec<Id
 
 /// The first-order part `D e(z0)[z1]` of an expression `e(y, x)` of a form's full state, at the
 /// zero-order motion (rigid states at their zero-order values, elastic ones at zero).
-pub(super) fn first_order_part(a: &mut Arena, form: &Form, e: Id) -> Id {
+pub(super) fn first_order_part(a: &mut Arena, motion: RigidMotion, form: &Form, e: Id) -> Id {
     let (s, z, f) = (&form.syms, &form.zero.syms, &form.first.syms);
-    let mut base = BTreeMap::new();
-    let mut dir = Vec::new();
-    for (all, zs, fs) in [(&s.y, &z.y, &f.y), (&s.x, &z.x, &f.x)] {
-        for (k, &v) in all.iter().enumerate() {
-            let to = if k < 3 { a.sym(zs[k]) } else { a.zero() };
-            base.insert(v, to);
-            dir.push((v, a.sym(fs[k])));
-        }
-    }
+    let (base, dir) = expansion(a, motion, s, z, f, false);
     let (_, e1) = a.linearize(e, &base, &dir);
     let ex = a.expand(e1);
     a.factor(ex)
+}
+
+/// `ẏ1 = (C0 (V1 + π1 × V0), ω1 − ω0 × π1, p1)` (THEORY 4.6).
+fn spatial_first_kinematics(a: &mut Arena, z: &StateSyms, f: &StateSyms) -> Vec<Id> {
+    let e0: Vec<Id> = z.y[3..7].iter().map(|&v| a.sym(v)).collect();
+    let c0 = super::rigid::quaternion_matrix(a, &e0);
+    let x0: Vec<Id> = z.x.iter().map(|&v| a.sym(v)).collect();
+    let (v0, w0) = RigidMotion::Spatial.velocities(a, &x0);
+    let y1: Vec<Id> = f.y.iter().map(|&v| a.sym(v)).collect();
+    let x1: Vec<Id> = f.x.iter().map(|&v| a.sym(v)).collect();
+    let (v1, w1) = RigidMotion::Spatial.velocities(a, &x1[..6]);
+    let pi1 = [y1[3], y1[4], y1[5]];
+    let mut out =
+        super::rigid::spatial_first_kinematics(a, &c0, &v0, &w0, &pi1, &v1, &w1).to_vec();
+    out.extend_from_slice(&x1[6..]);
+    out
 }

@@ -22,12 +22,17 @@ mod consts;
 mod derive;
 mod energy;
 mod form;
+mod hamel;
 mod inertial;
 mod jacobian;
 mod quasi;
+mod rigid;
 mod solve;
+mod spatial;
+mod vector;
 
-pub use derive::derive_planar;
+pub use derive::{derive_planar, derive_spatial};
+pub use rigid::RigidMotion;
 pub use jacobian::FullJacobian;
 
 use crate::expr::{Arena, Id, Sym};
@@ -158,6 +163,41 @@ pub struct PlanarModel {
     pub perturbation_rates: Option<Vec<Id>>,
     /// The quasi full model's Jacobian blocks (implicit integrators).
     pub full_jacobian: FullJacobian,
+}
+
+/// Everything derived for a spatial body: the quasi-coordinate form only (THEORY 3: in space
+/// the inertial Lagrange form has no use beside it), in the state layout
+/// `y = (R, e, q)`, `x = (V, ω, p)`, first order `y1 = (R1, π1, q1)`.
+#[derive(Debug)]
+pub struct SpatialModel {
+    pub arena: Arena,
+    pub name: String,
+    pub n_modes: usize,
+    pub load_names: Vec<String>,
+    pub load_syms: Vec<Sym>,
+    pub consts: Vec<BodyConst>,
+    pub quasi: Form,
+    pub potential: Id,
+    pub energies: Energies,
+    /// Inertial linear momentum `P_I` (3) and angular momentum about the inertial origin
+    /// `H_O` (3).
+    pub momentum: Vec<Id>,
+    /// Its first-order part about the zero-order motion.
+    pub momentum_1: Vec<Id>,
+    /// As [`PlanarModel::perturbation_rates`].
+    pub perturbation_rates: Option<Vec<Id>>,
+    pub full_jacobian: FullJacobian,
+}
+
+impl SpatialModel {
+    /// Number of coordinates `y`: 7 rigid (R, quaternion) + n elastic.
+    pub fn ny(&self) -> usize {
+        7 + self.n_modes
+    }
+    /// Number of quasi-velocities `x`: 6 rigid + n elastic.
+    pub fn nx(&self) -> usize {
+        6 + self.n_modes
+    }
 }
 
 impl PlanarModel {

@@ -7,6 +7,8 @@ use super::consts::{
     Consts, PointSyms, couple_modal_load, foreshortening, integrate, station_fore, station_modes,
     truncate_degree,
 };
+use super::hamel::hamel_rows;
+use super::rigid::RigidMotion;
 use super::{StateSyms, add_into, dot, ids, names, syms};
 use crate::body::{BodyIntegrals, LoadPointKind};
 use crate::expr::{Arena, Id, Sym};
@@ -177,49 +179,13 @@ pub(super) fn quasi_form(
         }
     }
 
-    // Hybrid Lagrange equations (THEORY L1–L3 in the plane).
-    let quasi_rates: Vec<(Sym, Id)> = {
-        let mut r = Vec::new();
-        for i in 0..n {
-            r.push((qy[3 + i], p[i]));
-        }
-        for (k, &s) in qx.iter().enumerate() {
-            let xd = a.sym(qxd[k]);
-            r.push((s, xd));
-        }
-        r
+    // Hybrid Lagrange equations (THEORY L1–L3), in vector form.
+    let syms_all = StateSyms {
+        y: qy.clone(),
+        x: qx.clone(),
+        xd: qxd.clone(),
     };
-    let mom: Vec<Id> = qx.iter().map(|&s| a.diff(t_quasi, s)).collect();
-    let dmom: Vec<Id> = mom
-        .iter()
-        .map(|&m| a.time_derivative(m, &quasi_rates))
-        .collect();
-    let mut quasi_rows = Vec::with_capacity(3 + n);
-    {
-        let (px, py) = (mom[0], mom[1]);
-        let opy = a.mul2(omega, py);
-        let opx = a.mul2(omega, px);
-        let r0 = a.sub(dmom[0], opy);
-        let r1 = a.add2(dmom[1], opx);
-        let vpy_ = a.mul2(vx, py);
-        let vpx_ = a.mul2(vy, px);
-        let cross = a.sub(vpy_, vpx_);
-        let r2 = a.add2(dmom[2], cross);
-        // Rows are expanded so that like terms from different routes (the two halves of the
-        // Coriolis term, the cancelling V × P pieces) combine before emission.
-        for (k, r) in [r0, r1, r2].into_iter().enumerate() {
-            let r = a.sub(r, gen_quasi[k]);
-            quasi_rows.push(a.expand(r));
-        }
-        for i in 0..n {
-            let dtq = a.diff(t_quasi, qy[3 + i]);
-            let dvq = a.diff(potential, qy[3 + i]);
-            let r = a.add(&[dmom[3 + i], dvq]);
-            let r = a.sub(r, dtq);
-            let r = a.sub(r, gen_quasi[3 + i]);
-            quasi_rows.push(a.expand(r));
-        }
-    }
+    let quasi_rows = hamel_rows(a, RigidMotion::Planar, &syms_all, n, t_quasi, potential, &gen_quasi);
     let quasi_kin = {
         let cv = a.mul2(c_th, vx);
         let sv = a.mul2(s_th, vy);
