@@ -4,7 +4,7 @@
 
 use crate::body::BodyIntegrals;
 use crate::emit::{Arg, EmitError, FnSpec, OpCount, Output, RustModule, Shape};
-use crate::expr::{Id, Sym};
+use crate::expr::{Arena, Id, Sym};
 use crate::glue::Naming;
 use crate::lagrange::{Form, PlanarModel};
 use proc_macro2::{Literal, TokenStream};
@@ -33,7 +33,7 @@ fn lit(n: usize) -> Literal {
 }
 
 struct Ctx<'m> {
-    model: &'m PlanarModel,
+    arena: &'m Arena,
     module: RustModule,
     u: Arg,
 }
@@ -52,7 +52,7 @@ impl Ctx<'_> {
             args,
             outputs,
         };
-        self.module.function(&self.model.arena, &spec)?;
+        self.module.function(self.arena, &spec)?;
         Ok(())
     }
 
@@ -82,8 +82,10 @@ impl Ctx<'_> {
 
     /// The full, zero-order and first-order functions of one form.
     fn form(&mut self, form: &Form, prefix: &str, what: &str) -> Result<(), EmitError> {
-        let nq = self.model.nq();
         let s = &form.syms;
+        let nx = s.x.len();
+        let nx0 = form.zero.syms.x.len();
+        let (ny1, nx1) = (form.first.syms.y.len(), form.first.syms.x.len());
         let (y, x, z, f) = (
             vec_arg("y", &s.y),
             vec_arg("x", &s.x),
@@ -102,7 +104,7 @@ impl Ctx<'_> {
             &p("full_mass"),
             &format!("Full model ({what}): mass matrix `M(y) = ∂E/∂ẋ`, so that `M ẋ = f`."),
             vec![y.clone()],
-            vec![Self::mat("m", nq, nq, &form.mass)],
+            vec![Self::mat("m", nx, nx, &form.mass)],
         )?;
         self.f(
             &p("full_forcing"),
@@ -120,7 +122,7 @@ impl Ctx<'_> {
             &p("zero_mass"),
             &format!("Zero order ({what}, eq. 15 / S4): rigid mass matrix `M0`."),
             vec![y0.clone()],
-            vec![Self::mat("m", 3, 3, &form.zero.mass)],
+            vec![Self::mat("m", nx0, nx0, &form.zero.mass)],
         )?;
         self.f(
             &p("zero_forcing"),
@@ -145,13 +147,13 @@ impl Ctx<'_> {
             &p("first_mass"),
             &format!("First order ({what}, eq. 16): `∂E1/∂ẋ1` at the zero-order motion."),
             vec![y0.clone()],
-            vec![Self::mat("m", nq, nq, &form.first.mass)],
+            vec![Self::mat("m", nx1, nx1, &form.first.mass)],
         )?;
         self.f(
             &p("first_damping"),
             &format!("First order ({what}): velocity (gyroscopic and Coriolis) matrix `∂E1/∂x1`."),
             first_args.clone(),
-            vec![Self::mat("d", nq, nq, &form.first.damping)],
+            vec![Self::mat("d", nx1, nx1, &form.first.damping)],
         )?;
         self.f(
             &p("first_stiffness"),
@@ -159,7 +161,7 @@ impl Ctx<'_> {
                 "First order ({what}): stiffness `∂E1/∂y1`: elastic, centrifugal and load terms."
             ),
             first_args.clone(),
-            vec![Self::mat("k", nq, nq, &form.first.stiffness)],
+            vec![Self::mat("k", nx1, ny1, &form.first.stiffness)],
         )?;
         self.f(
             &p("first_forcing"),
@@ -190,10 +192,14 @@ impl Ctx<'_> {
 
 /// `full_schur` (the expressions of the block elimination) and `full_accel`, the solve that
 /// uses it: see [`crate::lagrange::SchurSolve`].
-fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), EmitError> {
-    let q = &cx.model.quasi;
-    let n = cx.model.n_modes;
-    let nq = cx.model.nq();
+fn emit_schur(
+    cx: &mut Ctx,
+    model: &PlanarModel,
+    sc: &crate::lagrange::SchurSolve,
+) -> Result<(), EmitError> {
+    let q = &model.quasi;
+    let n = model.n_modes;
+    let nq = model.nq();
     let (y, x) = (vec_arg("y", &q.syms.y), vec_arg("x", &q.syms.x));
     let u = cx.u.clone();
     cx.f(
@@ -286,10 +292,12 @@ fn emit_schur(cx: &mut Ctx, sc: &crate::lagrange::SchurSolve) -> Result<(), Emit
 /// The full model's Jacobian blocks ([`crate::lagrange::FullJacobian`]): three functions, so
 /// that each stays small enough to compile quickly and an implicit integrator calls only what
 /// it needs.
-fn emit_jacobian(cx: &mut Ctx) -> Result<(), EmitError> {
-    let q = &cx.model.quasi;
-    let j = &cx.model.full_jacobian;
-    let nq = cx.model.nq();
+fn emit_jacobian(
+    cx: &mut Ctx,
+    q: &Form,
+    j: &crate::lagrange::FullJacobian,
+) -> Result<(), EmitError> {
+    let (ny, nx) = (q.syms.y.len(), q.syms.x.len());
     let (y, x, xd) = (
         vec_arg("y", &q.syms.y),
         vec_arg("x", &q.syms.x),
@@ -301,20 +309,114 @@ fn emit_jacobian(cx: &mut Ctx) -> Result<(), EmitError> {
         "Full model (quasi-coordinates): `∂E/∂y` of the residual `E = M(y) ẋ − f(y, x, u)` \
          (NX×NY), `∂M/∂y · ẋ` included; for implicit integrators.",
         vec![y.clone(), x.clone(), xd, u.clone()],
-        vec![Ctx::mat("j", nq, nq, &j.residual_y)],
+        vec![Ctx::mat("j", nx, ny, &j.residual_y)],
     )?;
     cx.f(
         "full_jacobian_x",
         "Full model (quasi-coordinates): `∂E/∂x = −∂f/∂x` (NX×NX); `∂E/∂ẋ` is [`full_mass`].",
         vec![y.clone(), x.clone(), u],
-        vec![Ctx::mat("j", nq, nq, &j.residual_x)],
+        vec![Ctx::mat("j", nx, nx, &j.residual_x)],
     )?;
     cx.f(
         "full_kinematics_jacobian",
         "Full model (quasi-coordinates): `∂(S(y) x)/∂y` (NY×NY); `∂(S x)/∂x = S(y)`.",
         vec![y, x],
-        vec![Ctx::mat("j", nq, nq, &j.kinematics_y)],
+        vec![Ctx::mat("j", ny, ny, &j.kinematics_y)],
     )?;
+    Ok(())
+}
+
+/// What [`emit_energies`] writes: the energies, their ε expansion, the momenta and the fused
+/// perturbation rates of a quasi-coordinate form.
+struct Energetics<'a> {
+    quasi: &'a Form,
+    potential: Id,
+    energies: &'a crate::lagrange::Energies,
+    momentum: &'a [Id],
+    momentum_1: &'a [Id],
+    momentum_doc: &'a str,
+    rates: Option<&'a [Id]>,
+}
+
+/// Energies, momenta and the fused perturbation right-hand side (quasi-coordinates).
+fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
+    let q = e.quasi;
+    let (y, x) = (vec_arg("y", &q.syms.y), vec_arg("x", &q.syms.x));
+    let (z, f) = (&q.zero.syms, &q.first.syms);
+    let pert_args = vec![
+        vec_arg("y0", &z.y),
+        vec_arg("x0", &z.x),
+        vec_arg("y1", &f.y),
+        vec_arg("x1", &f.x),
+    ];
+    cx.f(
+        "kinetic_energy",
+        "Kinetic energy `T = ½ xᵀ M(q) x`, J.",
+        vec![y.clone(), x.clone()],
+        vec![Ctx::scalar(q.kinetic_energy)],
+    )?;
+    cx.f(
+        "potential_energy",
+        "Strain energy `V = ½ qᵀ K q`, J.",
+        vec![y.clone()],
+        vec![Ctx::scalar(e.potential)],
+    )?;
+    for (k, label) in ["0", "1", "2"].iter().enumerate() {
+        cx.f(
+            &format!("kinetic_energy_{label}"),
+            &format!(
+                "`T{label}`: the ε^{label} part of `T(z0 + ε z1)` with `q0 = p0 = 0` (THEORY 4.2)."
+            ),
+            pert_args.clone(),
+            vec![Ctx::scalar(e.energies.t[k])],
+        )?;
+        cx.f(
+            &format!("potential_energy_{label}"),
+            &format!("`V{label}`: the ε^{label} part of `V(z0 + ε z1)`."),
+            pert_args.clone(),
+            vec![Ctx::scalar(e.energies.v[k])],
+        )?;
+    }
+    cx.f(
+        "momentum",
+        e.momentum_doc,
+        vec![y.clone(), x],
+        vec![Ctx::vecout("out", e.momentum)],
+    )?;
+    cx.f(
+        "momentum_1",
+        "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
+         body, invariants of the first-order system.",
+        pert_args,
+        vec![Ctx::vecout("out", e.momentum_1)],
+    )?;
+    if let Some(rates) = e.rates {
+        let (z, f) = (&q.zero.syms, &q.first.syms);
+        let (n0y, n0x, n1y) = (z.y.len(), z.x.len(), f.y.len());
+        let (r0y, rest) = rates.split_at(n0y);
+        let (r0x, rest) = rest.split_at(n0x);
+        let (r1y, r1x) = rest.split_at(n1y);
+        cx.f(
+            "perturbation_rates",
+            "The perturbation model's whole right-hand side (THEORY 4.10): `ẏ0`, `ẋ0 = M0⁻¹ f0` \
+             and `ẏ1`, `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` at that `ẋ0`, both constant mass matrices \
+             factored when this file was generated, in one function so that the two orders \
+             share their subexpressions.",
+            vec![
+                vec_arg("y0", &z.y),
+                vec_arg("x0", &z.x),
+                vec_arg("y1", &f.y),
+                vec_arg("x1", &f.x),
+                cx.u.clone(),
+            ],
+            vec![
+                Ctx::vecout("ydot0", r0y),
+                Ctx::vecout("xdot0", r0x),
+                Ctx::vecout("ydot1", r1y),
+                Ctx::vecout("xdot1", r1x),
+            ],
+        )?;
+    }
     Ok(())
 }
 
@@ -425,7 +527,11 @@ pub fn emit_planar(
         shape: Shape::Slice(nl),
         syms: model.load_syms.iter().map(|&s| Some(s)).collect(),
     };
-    let mut cx = Ctx { model, module, u };
+    let mut cx = Ctx {
+        arena: &model.arena,
+        module,
+        u,
+    };
     cx.form(
         &model.quasi,
         "",
@@ -438,88 +544,22 @@ pub fn emit_planar(
     )?;
 
     if let Some(sc) = &model.schur {
-        emit_schur(&mut cx, sc)?;
+        emit_schur(&mut cx, model, sc)?;
     }
-    emit_jacobian(&mut cx)?;
+    emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
 
-    // Energies and momenta (quasi-coordinates).
-    let q = &model.quasi;
-    let (y, x) = (vec_arg("y", &q.syms.y), vec_arg("x", &q.syms.x));
-    let (z, f) = (&q.zero.syms, &q.first.syms);
-    let pert_args = vec![
-        vec_arg("y0", &z.y),
-        vec_arg("x0", &z.x),
-        vec_arg("y1", &f.y),
-        vec_arg("x1", &f.x),
-    ];
-    cx.f(
-        "kinetic_energy",
-        "Kinetic energy `T = ½ xᵀ M(q) x`, J.",
-        vec![y.clone(), x.clone()],
-        vec![Ctx::scalar(q.kinetic_energy)],
+    emit_energies(
+        &mut cx,
+        &Energetics {
+            quasi: &model.quasi,
+            potential: model.potential,
+            energies: &model.energies,
+            momentum: &model.momentum,
+            momentum_1: &model.momentum_1,
+            momentum_doc: "Inertial linear momentum (X, Y), N s, and angular momentum about O (z), N m s.",
+            rates: model.perturbation_rates.as_deref(),
+        },
     )?;
-    cx.f(
-        "potential_energy",
-        "Strain energy `V = ½ qᵀ K q`, J.",
-        vec![y.clone()],
-        vec![Ctx::scalar(model.potential)],
-    )?;
-    for (k, label) in ["0", "1", "2"].iter().enumerate() {
-        cx.f(
-            &format!("kinetic_energy_{label}"),
-            &format!(
-                "`T{label}`: the ε^{label} part of `T(z0 + ε z1)` with `q0 = p0 = 0` (THEORY 4.2)."
-            ),
-            pert_args.clone(),
-            vec![Ctx::scalar(model.energies.t[k])],
-        )?;
-        cx.f(
-            &format!("potential_energy_{label}"),
-            &format!("`V{label}`: the ε^{label} part of `V(z0 + ε z1)`."),
-            pert_args.clone(),
-            vec![Ctx::scalar(model.energies.v[k])],
-        )?;
-    }
-    cx.f(
-        "momentum",
-        "Inertial linear momentum (X, Y), N s, and angular momentum about O (z), N m s.",
-        vec![y.clone(), x],
-        vec![Ctx::vecout("out", &model.momentum)],
-    )?;
-    cx.f(
-        "momentum_1",
-        "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
-         body, invariants of the first-order system.",
-        pert_args,
-        vec![Ctx::vecout("out", &model.momentum_1)],
-    )?;
-    if let Some(rates) = &model.perturbation_rates {
-        let (z, f) = (&model.quasi.zero.syms, &model.quasi.first.syms);
-        let (n0y, n0x, n1y) = (z.y.len(), z.x.len(), f.y.len());
-        let (r0y, rest) = rates.split_at(n0y);
-        let (r0x, rest) = rest.split_at(n0x);
-        let (r1y, r1x) = rest.split_at(n1y);
-        cx.f(
-            "perturbation_rates",
-            "The perturbation model's whole right-hand side (THEORY 4.10): `ẏ0`, `ẋ0 = M0⁻¹ f0` \
-             and `ẏ1`, `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` at that `ẋ0`, both constant mass matrices \
-             factored when this file was generated, in one function so that the two orders \
-             share their subexpressions.",
-            vec![
-                vec_arg("y0", &z.y),
-                vec_arg("x0", &z.x),
-                vec_arg("y1", &f.y),
-                vec_arg("x1", &f.x),
-                cx.u.clone(),
-            ],
-            vec![
-                Ctx::vecout("ydot0", r0y),
-                Ctx::vecout("xdot0", r0x),
-                Ctx::vecout("ydot1", r1y),
-                Ctx::vecout("xdot1", r1x),
-            ],
-        )?;
-    }
     let mut module = cx.module;
     crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some())?;
     let code = module.render()?;
@@ -597,4 +637,96 @@ pub fn describe_planar(model: &PlanarModel, body: &BodyIntegrals) -> String {
         }
     }
     s
+}
+
+/// Emits the module of a derived spatial body: each body constant a named `const`, the
+/// quasi-coordinate functions (full, zero and first order), the Jacobian, energies and momenta,
+/// then the glue.
+pub fn emit_spatial(
+    model: &crate::lagrange::SpatialModel,
+    body: &crate::body::SpatialIntegrals,
+    header: &[String],
+    naming: &Naming,
+) -> Result<GeneratedModule, EmitError> {
+    let mut module = RustModule::new(header);
+    module.item(quote! {
+        use ::quasiflex_runtime::nalgebra::{SMatrix, SVector};
+    });
+    let n = model.n_modes;
+    let nl = model.load_names.len();
+    let name = &model.name;
+    let load_names = &model.load_names;
+    let (nl_l, n_l) = (lit(nl), lit(n));
+    module.item(quote! {
+        /// The body's name as declared.
+        pub const NAME: &str = #name;
+        /// Number of elastic coordinates.
+        pub const N_MODES: usize = #n_l;
+        /// Declared loads, in the order of the `u` slices.
+        pub const LOAD_NAMES: [&str; #nl_l] = [#(#load_names),*];
+    });
+    for bc in &model.consts {
+        let sname = model.arena.sym_name(bc.sym).to_string();
+        let doc = match bc.table.as_str() {
+            "M_TOTAL" => "Mass `m = ∫dm`, kg.".to_string(),
+            "S_O" => "First moment `∫ s dm` about the origin (component), kg m.".to_string(),
+            "SS_O" => "Second moment `∫ s_i s_j dm` (hub's tensor included), kg m².".to_string(),
+            "PHI_BAR" => "`∫ φ_k dm`.".to_string(),
+            "PHI_S" => "`∫ s_c φ_k dm`.".to_string(),
+            "M_PP" => "`∫ φ_k φ_l dm` (before the directions' dot product).".to_string(),
+            "K" => "Stiffness entry from the strain energy.".to_string(),
+            t if t.starts_with("JP_") => {
+                "An integral over the sections' polar mass moment `dJ_p`.".to_string()
+            }
+            t if t.starts_with("PHI_AT_") => "A mode value at a load's point.".to_string(),
+            _ => "A further inertia integral of the body.".to_string(),
+        };
+        module.const_scalar(&sname, bc.value, &doc)?;
+        let t = format_ident!("{}", sname);
+        module.bind_const(bc.sym, quote!(#t));
+    }
+    let u = Arg {
+        name: "u".into(),
+        shape: Shape::Slice(nl),
+        syms: model.load_syms.iter().map(|&s| Some(s)).collect(),
+    };
+    let mut cx = Ctx {
+        arena: &model.arena,
+        module,
+        u,
+    };
+    cx.form(
+        &model.quasi,
+        "",
+        "quasi-coordinates: y = (R, e, q), x = (V, ω, p)",
+    )?;
+    emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
+    emit_energies(
+        &mut cx,
+        &Energetics {
+            quasi: &model.quasi,
+            potential: model.potential,
+            energies: &model.energies,
+            momentum: &model.momentum,
+            momentum_1: &model.momentum_1,
+            momentum_doc: "Inertial linear momentum `P_I` (3), N s, then the angular momentum about \
+                           the inertial origin `H_O = R × P_I + C H_b` (3), N m s.",
+            rates: model.perturbation_rates.as_deref(),
+        },
+    )?;
+    let mut module = cx.module;
+    crate::glue::emit_spatial_glue(
+        &mut module,
+        naming,
+        body,
+        nl,
+        model.quasi.first.accel.is_some(),
+        model.perturbation_rates.is_some(),
+    )?;
+    let code = module.render()?;
+    Ok(GeneratedModule {
+        code,
+        ops: module.op_counts().to_vec(),
+        total: module.total_ops(),
+    })
 }

@@ -7,6 +7,10 @@
 //! from whoever includes it. Another motion kind emits its own glue beside this one; the runtime
 //! and the command line see only `Body` and `BodyInfo`.
 
+mod spatial;
+
+pub use spatial::{deflection_tables, emit_spatial_glue};
+
 use crate::body::BodyIntegrals;
 use crate::emit::{EmitError, RustModule, float_lits};
 use proc_macro2::Literal;
@@ -72,11 +76,15 @@ pub fn mode_slopes(body: &BodyIntegrals) -> Vec<Vec<f64>> {
 /// then cyclic Jacobi on `L⁻¹ K L⁻ᵀ` (symmetric, at most `MAX_MODES` square: no library
 /// needed). NaN if `M_qq` is not positive definite (the integrals refuse such a body first).
 pub fn first_frequency(body: &BodyIntegrals) -> f64 {
-    let n = body.n_modes;
+    min_frequency(&body.m_qq, &body.k)
+}
+
+/// `√λ_min(K, M)` of a modal mass and stiffness, rad/s (see [`first_frequency`]).
+pub fn min_frequency(m: &[Vec<f64>], k: &[Vec<f64>]) -> f64 {
+    let n = m.len();
     if n == 0 {
         return f64::INFINITY;
     }
-    let (m, k) = (&body.m_qq, &body.k);
     let mut l = vec![vec![0.0; n]; n];
     for i in 0..n {
         for j in 0..=i {

@@ -123,3 +123,22 @@ fn spacecraft_derives() {
     assert_eq!(model.n_modes, 18);
     assert!((body.m - (400.0 + 36.0)).abs() < 1e-9);
 }
+
+#[test]
+fn spacecraft_emits() {
+    let spec = spacecraft(4);
+    let body = integrate_spatial(&spec, "").unwrap();
+    let model = derive_spatial(&body, &["slew".to_string()]).unwrap();
+    let naming = quasiflex_codegen::glue::Naming {
+        module: "spacecraft".into(),
+        base: "spacecraft".into(),
+        type_name: "Spacecraft".into(),
+        source: "spacecraft.body".into(),
+        stiffened: false,
+    };
+    let t0 = Instant::now();
+    let m = quasiflex_codegen::generate::emit_spatial(&model, &body, &["// test".into()], &naming)
+        .unwrap();
+    eprintln!("emitted {} bytes in {:?}, ops {:?}", m.code.len(), t0.elapsed(), m.total);
+    std::fs::write("/tmp/spacecraft_gen.rs", &m.code).unwrap();
+}
