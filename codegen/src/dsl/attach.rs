@@ -1,16 +1,20 @@
 //! Items with arguments: fields and their families, the hub, loads, point masses, variants.
 
 use super::expr::parse_expr;
+use super::items::{parse_vec3, spatial_so_far};
 use super::lex::join;
 use super::lex::{Locator, pos};
-use super::state::Cx;
+use super::state::{Cx, DraftField, DraftLoad, HubInertia};
 use super::suggest::{did_you_mean, list};
 use super::tokens::{
     err, expect_end, expect_group, expect_ident, expect_punct, expect_semi, found, in_group,
     int_literal, next_span, peek_ident, take,
 };
-use super::{FAMILIES, FORCE_DIRS, MAX_MODES};
-use crate::spec::{Axis, FieldSpec, ForceDir, LoadKind, LoadSpec, PointMass, ScalarExpr, SrcSpan};
+use super::{FAMILIES, FORCE_DIRS, MAX_MODES, ROD_FAMILIES, SPATIAL_FORCE_DIRS};
+use crate::spec::{
+    Axis, Family, FieldKind, FieldSpec, ForceDir, LoadKind, LoadSpec, PointMass, ScalarExpr,
+    SrcSpan,
+};
 use proc_macro2::{Delimiter, Group, Span};
 use syn::parse::ParseStream;
 
@@ -29,38 +33,102 @@ pub(super) fn parse_axis(g: &Group, allowed: &[&str]) -> syn::Result<Axis> {
     })
 }
 
-pub(super) fn parse_field(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
+/// `field NAME: KIND = FAMILY;` after the key. At the top level (planar) the kind is
+/// `transverse(y | z)`; in an appendage also `transverse(x)`, `torsion` and `axial`, whose
+/// direction is the line's axis (set in `finish`, the direction may come later). The caller
+/// keeps it (names unique) and clears the name from `broken`.
+pub(super) fn parse_field(
+    input: ParseStream,
+    cx: &mut Cx,
+    in_appendage: bool,
+) -> syn::Result<DraftField> {
     let name = expect_ident(input, "expected the field's name after `field`")?;
     let ns = name.to_string();
     cx.d.broken.insert(ns.clone());
     expect_punct(input, ':', "expected `:` after the field's name")?;
-    let kind = expect_ident(input, "expected `transverse(y)`")?;
-    if kind != "transverse" {
-        return Err(err(
-            kind.span(),
-            format!("unknown field kind `{kind}`; expected `transverse(y)` or `transverse(z)`"),
-        ));
-    }
-    let g = expect_group(
-        input,
-        Delimiter::Parenthesis,
-        "expected `(` after `transverse`, as in `transverse(y)`",
-    )?;
-    let direction = parse_axis(&g, &["y", "z"])?;
+    let kinds = if in_appendage {
+        "`transverse(y)`, `transverse(z)`, `torsion` or `axial`"
+    } else {
+        "`transverse(y)` or `transverse(z)`"
+    };
+    let kind = expect_ident(input, &format!("expected {kinds}"))?;
+    let (kind_of, direction, axis_span) = match kind.to_string().as_str() {
+        "transverse" => {
+            let g = expect_group(
+                input,
+                Delimiter::Parenthesis,
+                "expected `(` after `transverse`, as in `transverse(y)`",
+            )?;
+            let allowed: &[&str] = if in_appendage {
+                &["x", "y", "z"]
+            } else {
+                &["y", "z"]
+            };
+            let axis = parse_axis(&g, allowed)?;
+            let inner = cx.sp(g.span());
+            (FieldKind::Transverse, axis, Some(inner))
+        }
+        k @ ("torsion" | "axial") if in_appendage => {
+            if input.cursor().group(Delimiter::Parenthesis).is_some() {
+                return Err(err(
+                    next_span(input),
+                    format!(
+                        "`{k}` takes no axis: a {k} field acts along the line's own axis \
+                         (`direction`); write `field {ns}: {k} = ..`"
+                    ),
+                ));
+            }
+            let kind_of = if k == "torsion" {
+                FieldKind::Torsion
+            } else {
+                FieldKind::Axial
+            };
+            (kind_of, Axis::X, None)
+        }
+        k @ ("torsion" | "axial") => {
+            return Err(err(
+                kind.span(),
+                format!(
+                    "a `{k}` field belongs to an appendage of a spatial body (`appendage NAME \
+                     {{ .. }}` with `motion: spatial;`); a planar body's field is \
+                     `transverse(y)`"
+                ),
+            ));
+        }
+        _ => {
+            return Err(err(
+                kind.span(),
+                format!("unknown field kind `{kind}`; expected {kinds}"),
+            ));
+        }
+    };
     expect_punct(
         input,
         '=',
         "expected `=` and a family, as in `= free_free_beam(modes = 4)`",
     )?;
-    let fam = expect_ident(input, &format!("expected a family ({})", list(FAMILIES)))?;
+    let families = if kind_of == FieldKind::Transverse {
+        FAMILIES
+    } else {
+        ROD_FAMILIES
+    };
+    let fam = expect_ident(input, &format!("expected a family ({})", list(families)))?;
     let fs = fam.to_string();
-    if !FAMILIES.contains(&fs.as_str()) {
+    if kind_of == FieldKind::Transverse && fs == "clamped_free_rod" {
+        return Err(err(
+            fam.span(),
+            "`clamped_free_rod` is not a bending family: its functions sin((2k − 1)πξ/2) have \
+             a nonzero slope at the root, so they do not clamp a beam there; use it for \
+             `torsion` or `axial` fields, and `clamped_free_beam(modes = ..)` for bending",
+        ));
+    }
+    if !families.contains(&fs.as_str()) {
         return Err(err(
             fam.span(),
             format!(
                 "unknown family `{fs}`{}; expected one of {}",
-                did_you_mean(&fs, FAMILIES.iter().copied()),
-                list(FAMILIES)
+                did_you_mean(&fs, families.iter().copied()),
+                list(families)
             ),
         ));
     }
@@ -110,51 +178,71 @@ pub(super) fn parse_field(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
             n
         } as usize;
         Ok(match fs.as_str() {
-            "free_free_beam" => crate::spec::Family::FreeFreeBeam { modes },
-            "clamped_free_beam" => crate::spec::Family::ClampedFreeBeam { modes },
-            _ => crate::spec::Family::Polynomial { modes },
+            "free_free_beam" => Family::FreeFreeBeam { modes },
+            "clamped_free_beam" => Family::ClampedFreeBeam { modes },
+            "clamped_free_rod" => Family::ClampedFreeRod { modes },
+            _ => Family::Polynomial { modes },
         })
     })?;
     expect_semi(input, "the field's family")?;
-    let span = cx.sp(name.span());
-    if let Some(first) = cx.d.fields.iter().find(|f| f.name == ns) {
-        let first = first.span;
-        cx.duplicate(&format!("field `{ns}`"), span, first);
-    } else {
-        cx.d.broken.remove(&ns);
-        cx.d.fields.push(FieldSpec {
+    Ok(DraftField {
+        spec: FieldSpec {
             name: ns,
             direction,
             family,
-            span,
-            kind: Default::default(),
-        });
-    }
-    Ok(())
+            span: cx.sp(name.span()),
+            kind: kind_of,
+        },
+        axis_span,
+    })
 }
 
+/// The hub's `mass`, `center` and `inertia` (a number or a 3×3 tensor), in any order, once
+/// each; `mass` and `inertia` are required by either motion, `center` is judged in `finish`.
+#[allow(clippy::type_complexity)]
 pub(super) fn parse_hub_args(
     c: ParseStream,
     loc: &Locator,
     g: &Group,
-) -> syn::Result<(ScalarExpr, ScalarExpr)> {
+    spatial: bool,
+) -> syn::Result<(
+    ScalarExpr,
+    Option<([ScalarExpr; 3], SrcSpan)>,
+    (HubInertia, SrcSpan),
+)> {
+    let example = if spatial {
+        "`hub(mass = 400.0, center = [0.0, 0.0, 0.0], inertia = [[300.0, 0.0, 0.0], [0.0, \
+         250.0, 0.0], [0.0, 0.0, 350.0]])`"
+    } else {
+        "`hub(mass = 5.0, inertia = 0.2)`"
+    };
+    let keys = if spatial {
+        "`mass`, `center` or `inertia`"
+    } else {
+        "`mass` or `inertia`"
+    };
     let mut mass: Option<(ScalarExpr, Span)> = None;
-    let mut inertia: Option<(ScalarExpr, Span)> = None;
+    let mut center: Option<(([ScalarExpr; 3], SrcSpan), Span)> = None;
+    let mut inertia: Option<((HubInertia, SrcSpan), Span)> = None;
+    let mut seen: Vec<(String, Span)> = Vec::new();
     while !c.is_empty() {
-        let key = expect_ident(c, "expected `mass = ..` or `inertia = ..`")?;
-        let slot = match key.to_string().as_str() {
-            "mass" => &mut mass,
-            "inertia" => &mut inertia,
-            other => {
-                return Err(err(
-                    key.span(),
-                    format!("unknown hub argument `{other}`; expected `mass` or `inertia`"),
-                ));
-            }
-        };
+        let key = expect_ident(
+            c,
+            &if spatial {
+                "expected `mass = ..`, `center = [..]` or `inertia = [[..], [..], [..]]`"
+            } else {
+                "expected `mass = ..` or `inertia = ..`"
+            },
+        )?;
+        let ks = key.to_string();
+        if !matches!(ks.as_str(), "mass" | "center" | "inertia") {
+            return Err(err(
+                key.span(),
+                format!("unknown hub argument `{ks}`; expected {keys}"),
+            ));
+        }
         expect_punct(c, '=', &format!("expected `=` after `{key}`"))?;
-        let e = parse_expr(c, loc)?;
-        if let Some((_, first)) = slot {
+        if let Some((_, first)) = seen.iter().find(|(k, _)| *k == ks) {
             let first = loc.span(*first);
             return Err(err(
                 key.span(),
@@ -164,28 +252,101 @@ pub(super) fn parse_hub_args(
                 ),
             ));
         }
-        *slot = Some((e, key.span()));
+        seen.push((ks.clone(), key.span()));
+        match ks.as_str() {
+            "mass" => mass = Some((parse_expr(c, loc)?, key.span())),
+            "center" => {
+                center = Some((
+                    parse_vec3(c, loc, "the hub's centre", "`center = [0.0, 0.0, 0.0]`")?,
+                    key.span(),
+                ))
+            }
+            _ => {
+                let value = if c.cursor().group(Delimiter::Bracket).is_some() {
+                    let (t, span) = parse_tensor(c, loc)?;
+                    (HubInertia::Tensor(Box::new(t)), span)
+                } else {
+                    let e = parse_expr(c, loc)?;
+                    let span = e.span();
+                    (HubInertia::Scalar(e), span)
+                };
+                inertia = Some((value, key.span()))
+            }
+        }
         if !c.is_empty() {
             expect_punct(c, ',', "expected `,` or `)` after the hub argument")?;
         }
     }
     match (mass, inertia) {
-        (Some((m, _)), Some((i, _))) => Ok((m, i)),
+        (Some((m, _)), Some((i, _))) => Ok((m, center.map(|c| c.0), i)),
         (m, _) => {
             let missing = if m.is_none() { "mass" } else { "inertia" };
             Err(err(
                 g.span_close(),
-                format!("the hub needs `{missing} = ..`, as in `hub(mass = 5.0, inertia = 0.2)`"),
+                format!("the hub needs `{missing} = ..`, as in {example}"),
             ))
         }
     }
 }
 
+/// `[[e, e, e], [e, e, e], [e, e, e]]`: a 3×3 tensor, rows first, and its span.
+fn parse_tensor(c: ParseStream, loc: &Locator) -> syn::Result<([[ScalarExpr; 3]; 3], SrcSpan)> {
+    const EXAMPLE: &str = "`[[300.0, 0.0, 0.0], [0.0, 250.0, 0.0], [0.0, 0.0, 350.0]]`";
+    let g = expect_group(c, Delimiter::Bracket, "expected `[`")?;
+    let rows = in_group(&g, |r: ParseStream| {
+        let mut rows = Vec::new();
+        while !r.is_empty() {
+            if r.cursor().group(Delimiter::Bracket).is_none() {
+                return Err(err(
+                    next_span(r),
+                    found(
+                        r,
+                        &format!(
+                            "expected a row `[..]` of the hub's inertia tensor, as in {EXAMPLE}"
+                        ),
+                    ),
+                ));
+            }
+            rows.push(parse_vec3(r, loc, "a row of the inertia tensor", EXAMPLE)?.0);
+            if !r.is_empty() {
+                expect_punct(r, ',', "expected `,` or `]` after the row")?;
+            }
+        }
+        Ok(rows)
+    })?;
+    let n = rows.len();
+    let t: [[ScalarExpr; 3]; 3] = rows.try_into().map_err(|_| {
+        err(
+            g.span(),
+            format!("the inertia tensor has {n} rows; give three, as in {EXAMPLE}"),
+        )
+    })?;
+    Ok((t, loc.span(g.span())))
+}
+
+/// `load NAME: torque(x | y | z) [at x = ..];`, `load NAME: force(DIR) at x = ..;` or
+/// `.. at APP(s = ..);`, `load NAME: gravity(inertial_*)`. Which the motion takes is judged in
+/// `finish`.
 pub(super) fn parse_load(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
     let loc = cx.loc;
+    let spatial = spatial_so_far(cx);
+    let dirs = if spatial {
+        SPATIAL_FORCE_DIRS
+    } else {
+        FORCE_DIRS
+    };
     let name = expect_ident(input, "expected the load's name after `load`")?;
     expect_punct(input, ':', "expected `:` after the load's name")?;
-    let kind = expect_ident(input, "expected `torque(z)` or `force(body_y) at x = ..`")?;
+    let kind = expect_ident(
+        input,
+        if spatial {
+            "expected `torque(z)`, `force(body_z) at right(s = ..)` or `gravity(inertial_z)`"
+        } else {
+            "expected `torque(z)` or `force(body_y) at x = ..`"
+        },
+    )?;
+    let mut dir_span = None;
+    let mut at_span = None;
     let (kind, var) = match kind.to_string().as_str() {
         "torque" => {
             let g = expect_group(
@@ -195,7 +356,7 @@ pub(super) fn parse_load(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
             )?;
             let axis = parse_axis(&g, &["x", "y", "z"])?;
             if peek_ident(input, "at") {
-                take(input)?;
+                at_span = Some(cx.sp(take(input)?.span()));
                 let var = expect_ident(input, "expected the line coordinate's name after `at`")?;
                 expect_punct(input, '=', "expected `=` after the coordinate's name")?;
                 let at = parse_expr(input, loc)?;
@@ -213,64 +374,157 @@ pub(super) fn parse_load(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
                 Delimiter::Parenthesis,
                 "expected `(` after `force`, as in `force(body_y)`",
             )?;
-            let dir = in_group(&g, |c: ParseStream| {
-                let msg = format!("expected a direction ({})", list(FORCE_DIRS));
+            let (dir, span) = in_group(&g, |c: ParseStream| {
+                let msg = format!("expected a direction ({})", list(dirs));
                 let d = expect_ident(c, &msg)?;
                 let dir = match d.to_string().as_str() {
                     "body_x" => ForceDir::BodyX,
                     "body_y" => ForceDir::BodyY,
+                    "body_z" => ForceDir::BodyZ,
                     "inertial_x" => ForceDir::InertialX,
                     "inertial_y" => ForceDir::InertialY,
+                    "inertial_z" => ForceDir::InertialZ,
                     other => {
                         return Err(err(
                             d.span(),
                             format!(
                                 "{msg}, found `{other}`{}",
-                                did_you_mean(other, FORCE_DIRS.iter().copied())
+                                did_you_mean(other, dirs.iter().copied())
                             ),
                         ));
                     }
                 };
                 expect_end(c, "expected `)` after the direction")?;
-                Ok(dir)
+                Ok((dir, loc.span(d.span())))
             })?;
+            dir_span = Some(span);
+            let example = if spatial {
+                "`at right(s = ..)`"
+            } else {
+                "`at x = ..`"
+            };
             if !peek_ident(input, "at") {
                 return Err(err(
                     next_span(input),
-                    found(input, "expected `at x = ..` after the force's direction"),
+                    found(
+                        input,
+                        &format!("expected {example} after the force's direction"),
+                    ),
                 ));
             }
             take(input)?;
-            let var = expect_ident(input, "expected the line coordinate's name after `at`")?;
-            expect_punct(input, '=', "expected `=` after the coordinate's name")?;
-            let at = parse_expr(input, loc)?;
-            (
-                LoadKind::Force { dir, at, on: None },
-                Some((var.to_string(), loc.span(var.span()))),
-            )
+            let first = expect_ident(
+                input,
+                &format!(
+                    "expected the line coordinate's name or an appendage's after `at`, as in {example}"
+                ),
+            )?;
+            if input.cursor().group(Delimiter::Parenthesis).is_some() {
+                // `at APP(s = ..)`: a station of an appendage.
+                let g = expect_group(input, Delimiter::Parenthesis, "expected `(`")?;
+                let (var, at) = in_group(&g, |c: ParseStream| {
+                    let var = expect_ident(
+                        c,
+                        &format!(
+                            "expected the line coordinate of appendage `{first}`, as in \
+                             `at {first}(s = ..)`"
+                        ),
+                    )?;
+                    expect_punct(c, '=', "expected `=` after the coordinate's name")?;
+                    let at = parse_expr(c, loc)?;
+                    expect_end(c, "expected `)` after the appendage's station")?;
+                    Ok((var, at))
+                })?;
+                (
+                    LoadKind::Force {
+                        dir,
+                        at,
+                        on: Some((first.to_string(), loc.span(first.span()))),
+                    },
+                    Some((var.to_string(), loc.span(var.span()))),
+                )
+            } else {
+                expect_punct(
+                    input,
+                    '=',
+                    &format!(
+                        "expected `=` after the coordinate's name, as in `at x = ..`, or an \
+                         appendage's station, as in `at {first}(s = ..)`"
+                    ),
+                )?;
+                let at = parse_expr(input, loc)?;
+                (
+                    LoadKind::Force { dir, at, on: None },
+                    Some((first.to_string(), loc.span(first.span()))),
+                )
+            }
+        }
+        "gravity" => {
+            let g = expect_group(
+                input,
+                Delimiter::Parenthesis,
+                "expected `(` after `gravity`, as in `gravity(inertial_z)`",
+            )?;
+            let (dir, span) = in_group(&g, |c: ParseStream| {
+                const MSG: &str = "expected gravity's direction, fixed in the inertial frame \
+                                   (`inertial_x`, `inertial_y`, `inertial_z`)";
+                let d = expect_ident(c, MSG)?;
+                let dir = match d.to_string().as_str() {
+                    "inertial_x" => ForceDir::InertialX,
+                    "inertial_y" => ForceDir::InertialY,
+                    "inertial_z" => ForceDir::InertialZ,
+                    other => {
+                        return Err(err(
+                            d.span(),
+                            format!(
+                                "{MSG}, found `{other}`{}",
+                                did_you_mean(
+                                    other,
+                                    ["inertial_x", "inertial_y", "inertial_z"].into_iter()
+                                )
+                            ),
+                        ));
+                    }
+                };
+                expect_end(c, "expected `)` after the direction")?;
+                Ok((dir, loc.span(d.span())))
+            })?;
+            dir_span = Some(span);
+            (LoadKind::Gravity { dir }, None)
         }
         other => {
             return Err(err(
                 kind.span(),
-                format!("unknown load `{other}`; expected `torque(..)` or `force(..) at x = ..`"),
+                if spatial {
+                    format!(
+                        "unknown load `{other}`; expected `torque(..)`, `force(..) at APP(s = \
+                         ..)` or `gravity(..)`"
+                    )
+                } else {
+                    format!(
+                        "unknown load `{other}`; expected `torque(..)` or `force(..) at x = ..`"
+                    )
+                },
             ));
         }
     };
     expect_semi(input, "the load")?;
     let ns = name.to_string();
     let span = cx.sp(name.span());
-    if let Some((first, _)) = cx.d.loads.iter().find(|(l, _)| l.name == ns) {
-        let first = first.span;
+    if let Some(first) = cx.d.loads.iter().find(|l| l.spec.name == ns) {
+        let first = first.spec.span;
         cx.duplicate(&format!("load `{ns}`"), span, first);
     } else {
-        cx.d.loads.push((
-            LoadSpec {
+        cx.d.loads.push(DraftLoad {
+            spec: LoadSpec {
                 name: ns,
                 kind,
                 span,
             },
             var,
-        ));
+            dir_span,
+            at_span,
+        });
     }
     Ok(())
 }

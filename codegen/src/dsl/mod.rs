@@ -61,12 +61,13 @@ mod expr;
 mod items;
 mod lex;
 mod names;
+mod spatial;
 mod state;
 mod suggest;
 mod tokens;
 
 use crate::error::{Diagnostic, SourceError};
-use crate::spec::{BodySpec, SrcSpan};
+use crate::spec::{BodySpec, Declared, SrcSpan};
 use items::parse_top;
 use lex::{Locator, MAX_NESTING, too_deep, unbalanced};
 use names::finish;
@@ -84,6 +85,7 @@ pub use crate::spec::MAX_MODES;
 /// rather than risking a stack overflow in the recursive descent.
 const MAX_DEPTH: usize = 64;
 
+/// The items of a planar body, in the order its messages list them.
 const ITEM_KEYS: &[&str] = &[
     "motion",
     "origin",
@@ -99,34 +101,156 @@ const ITEM_KEYS: &[&str] = &[
     "stiffening",
 ];
 
+/// The top-level items of a spatial body.
+const SPATIAL_KEYS: &[&str] = &[
+    "motion",
+    "origin",
+    "param",
+    "hub",
+    "appendage",
+    "load",
+    "variants",
+];
+
+/// Every top-level key of either motion kind (parsed, then judged against the motion).
+const TOP_KEYS: &[&str] = &[
+    "motion",
+    "origin",
+    "param",
+    "line",
+    "mass_per_length",
+    "field",
+    "strain_energy",
+    "hub",
+    "load",
+    "mass",
+    "variants",
+    "stiffening",
+    "appendage",
+];
+
+/// Top-level items a spatial body does not take (its lines are appendages).
+const PLANAR_ONLY: &[&str] = &[
+    "line",
+    "mass_per_length",
+    "field",
+    "strain_energy",
+    "mass",
+    "stiffening",
+];
+
+/// The items inside `appendage NAME { .. }`.
+const APPENDAGE_KEYS: &[&str] = &[
+    "root",
+    "direction",
+    "line",
+    "mass_per_length",
+    "polar_mass_moment",
+    "field",
+    "strain_energy",
+];
+
 const FUNCTIONS: &[&str] = &["sin", "cos", "sqrt", "exp", "powi", "dx", "dx2"];
 
+/// Families of a bending (transverse) field.
 const FAMILIES: &[&str] = &["free_free_beam", "clamped_free_beam", "polynomial"];
 
+/// Families of a torsion or axial field: the bending ones and the fixed-free rod's.
+const ROD_FAMILIES: &[&str] = &[
+    "free_free_beam",
+    "clamped_free_beam",
+    "polynomial",
+    "clamped_free_rod",
+];
+
+/// Force directions of a planar body, and of a spatial one.
 const FORCE_DIRS: &[&str] = &["body_x", "body_y", "inertial_x", "inertial_y"];
+const SPATIAL_FORCE_DIRS: &[&str] = &[
+    "body_x",
+    "body_y",
+    "body_z",
+    "inertial_x",
+    "inertial_y",
+    "inertial_z",
+];
 
 const ALLOWED: &str = "expressions may use numbers, names, `+ - * /`, unary `-`, parentheses, \
      `sin cos sqrt exp` (one argument), `powi(e, k)` (k an integer literal), and in \
      `strain_energy` a field `w`, `dx(w)`, `dx2(w)`";
 
-/// Reads and parses a `.body` file; returns the spec and the source text (for later errors).
-/// A read failure becomes a [`SourceError`] with an empty span and the I/O message.
+/// Reads and parses a planar `.body` file; returns the spec and the source text (for later
+/// errors). A read failure becomes a [`SourceError`] with an empty span and the I/O message.
 pub fn parse_file(path: &Path) -> Result<(BodySpec, String), SourceError> {
-    let source = std::fs::read_to_string(path).map_err(|e| {
+    let source = read(path)?;
+    let spec = parse_body(path, &source)?;
+    Ok((spec, source))
+}
+
+/// Reads and parses a `.body` file of either motion kind; returns it and the source text.
+pub fn parse_declared_file(path: &Path) -> Result<(Declared, String), SourceError> {
+    let source = read(path)?;
+    let spec = parse_declared(path, &source)?;
+    Ok((spec, source))
+}
+
+fn read(path: &Path) -> Result<String, SourceError> {
+    std::fs::read_to_string(path).map_err(|e| {
         SourceError::single(
             path,
             "",
             SrcSpan::default(),
             format!("cannot read `{}`: {e}", path.display()),
         )
-    })?;
-    let spec = parse_body(path, &source)?;
-    Ok((spec, source))
+    })
 }
 
-/// Parses the text of a `.body` file. `path` is only recorded (in the spec and in errors).
-/// Every syntax and name error found is returned together, sorted by position.
+/// Parses the text of a planar `.body` file. `path` is only recorded (in the spec and in
+/// errors). Every syntax and name error found is returned together, sorted by position. A
+/// spatial body is refused at its `motion` item (after its own errors, if any): it is read by
+/// [`parse_declared`].
 pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
+    match parse_declared(path, source)? {
+        Declared::Planar(spec) => Ok(spec),
+        Declared::Spatial(spec) => {
+            let loc = Locator::new(source);
+            let at = motion_span(source, &loc).unwrap_or(spec.name_span);
+            Err(SourceError::single(
+                path,
+                source,
+                at,
+                format!(
+                    "body `{}` is spatial (`motion: spatial;`); `parse_body` reads planar                      bodies only, read it with `dsl::parse_declared`",
+                    spec.name
+                ),
+            ))
+        }
+    }
+}
+
+/// Where `spatial` of the first `motion: spatial` is, if the tokens say so.
+fn motion_span(source: &str, loc: &Locator) -> Option<SrcSpan> {
+    let tokens = TokenStream::from_str(source).ok()?;
+    let body = tokens.into_iter().find_map(|t| match t {
+        proc_macro2::TokenTree::Group(g) if g.delimiter() == proc_macro2::Delimiter::Brace => {
+            Some(g)
+        }
+        _ => None,
+    })?;
+    let toks: Vec<proc_macro2::TokenTree> = body.stream().into_iter().collect();
+    toks.windows(3).find_map(|w| match w {
+        [
+            proc_macro2::TokenTree::Ident(m),
+            proc_macro2::TokenTree::Punct(_),
+            proc_macro2::TokenTree::Ident(v),
+        ] if m == "motion" && v == "spatial" => Some(loc.span(v.span())),
+        _ => None,
+    })
+}
+
+/// Parses the text of a `.body` file of either motion kind: `motion: planar;` gives what
+/// [`parse_body`] gives, `motion: spatial;` a [`crate::spec::SpatialBodySpec`]. Every syntax and name
+/// error found is returned together, sorted by position.
+pub fn parse_declared(path: &Path, source: &str) -> Result<Declared, SourceError> {
     let loc = Locator::new(source);
     LAST.set(None);
     let mut cx = Cx {

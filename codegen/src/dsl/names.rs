@@ -1,25 +1,31 @@
 //! Names across items (which may come in any order) and completeness: assembles the spec.
 
+use super::FORCE_DIRS;
 use super::lex::pos;
-use super::state::{Draft, Station};
+use super::spatial::finish_spatial;
+use super::state::{Draft, DraftLoad, DraftOrigin, HubInertia, Station};
 use super::suggest::{did_you_mean, list};
 use crate::error::Diagnostic;
-use crate::spec::{BodySpec, FieldSpec, LoadKind, Origin, Param, ScalarExpr, SrcSpan};
+use crate::spec::{
+    BodySpec, Declared, FieldSpec, ForceDir, Hub, LoadKind, Motion, Origin, Param, ScalarExpr,
+    SrcSpan,
+};
 use std::collections::HashSet;
 use std::path::Path;
 
 /// What an expression may refer to where it stands.
+#[derive(Clone, Copy)]
 pub(super) struct Scope<'a> {
     /// Where the expression stands, for messages ("a parameter's value").
-    place: &'a str,
-    params: &'a [Param],
+    pub(super) place: &'a str,
+    pub(super) params: &'a [Param],
     /// Parameters declared after this point (named in the error when used too early).
-    later: &'a [Param],
-    line_var: Option<&'a str>,
-    allow_line_var: bool,
-    fields: &'a [FieldSpec],
-    allow_fields: bool,
-    broken: &'a HashSet<String>,
+    pub(super) later: &'a [Param],
+    pub(super) line_var: Option<&'a str>,
+    pub(super) allow_line_var: bool,
+    pub(super) fields: &'a [FieldSpec],
+    pub(super) allow_fields: bool,
+    pub(super) broken: &'a HashSet<String>,
 }
 
 pub(super) fn check_expr(e: &mut ScalarExpr, s: &Scope, out: &mut Vec<Diagnostic>) {
@@ -132,12 +138,101 @@ pub(super) fn check_expr(e: &mut ScalarExpr, s: &Scope, out: &mut Vec<Diagnostic
     }
 }
 
-/// Checks names across items (which may come in any order) and assembles the spec when every
-/// required item is there.
-pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Option<BodySpec> {
+/// Checks names across items (which may come in any order) and assembles the declaration of
+/// the body's motion when every required item is there. Without a `motion` item a body with
+/// appendages is judged as spatial, any other as planar (and `motion` reported missing).
+pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Option<Declared> {
     let (name, name_span) = d.name.take()?;
     // Without the braces nothing inside was read: "missing" would only add noise.
     let close = d.close?;
+    let spatial = match d.motion {
+        Some((m, _)) => m == Motion::Spatial,
+        None => !d.appendages.is_empty(),
+    };
+    if spatial {
+        finish_spatial(d, name, name_span, close, path, out).map(Declared::Spatial)
+    } else {
+        finish_planar(d, name, name_span, close, path, out).map(Declared::Planar)
+    }
+}
+
+/// The planar body: as before spatial bodies existed, and a refusal for each spatial item.
+fn finish_planar(
+    mut d: Draft,
+    name: String,
+    name_span: SrcSpan,
+    close: SrcSpan,
+    path: &Path,
+    out: &mut Vec<Diagnostic>,
+) -> Option<BodySpec> {
+    let mut refuse = |span: SrcSpan, message: String| out.push(Diagnostic { span, message });
+    for a in &d.appendages {
+        refuse(
+            a.name_span,
+            format!(
+                "appendage `{}` in a planar body: appendages are items of spatial bodies                  (`motion: spatial;`); a planar body declares its `line`, `field` and                  `strain_energy` at the top level",
+                a.name
+            ),
+        );
+    }
+    if let Some((DraftOrigin::Point(_), span)) = &d.origin {
+        refuse(
+            *span,
+            "a planar body's origin is a station of its line, `origin: at(x = ..);`, or              `origin: mass_center;`; a point `at([x, y, z])` is for spatial bodies"
+                .into(),
+        );
+    }
+    if let Some(h) = &d.hub {
+        if let Some((_, span)) = &h.center {
+            refuse(
+                *span,
+                "a planar hub has no `center`: it sits at the origin's station; remove it, as                  in `hub(mass = 5.0, inertia = 0.2)`"
+                    .into(),
+            );
+        }
+        if let (HubInertia::Tensor(_), span) = &h.inertia {
+            refuse(
+                *span,
+                "a planar hub's inertia is one number, about z, as in `hub(mass = 5.0,                  inertia = 0.2)`; a 3×3 tensor is for spatial bodies"
+                    .into(),
+            );
+        }
+    }
+    for l in &d.loads {
+        match &l.spec.kind {
+            LoadKind::Gravity { .. } => refuse(
+                l.spec.span,
+                format!(
+                    "gravity (load `{}`) is a load of spatial bodies (`motion: spatial;`); a                      planar body has none",
+                    l.spec.name
+                ),
+            ),
+            LoadKind::Force {
+                on: Some((app, span)),
+                ..
+            } => refuse(
+                *span,
+                format!(
+                    "a planar body's force acts at a station of its line, as in `at x = ..`;                      `at {app}(..)` names an appendage, which only spatial bodies have"
+                ),
+            ),
+            LoadKind::Force { dir, .. } if matches!(dir, ForceDir::BodyZ | ForceDir::InertialZ) => {
+                let word = if *dir == ForceDir::BodyZ {
+                    "body_z"
+                } else {
+                    "inertial_z"
+                };
+                refuse(
+                    l.dir_span.unwrap_or(l.spec.span),
+                    format!(
+                        "expected a direction ({}), found `{word}`; a planar body takes forces                          in its plane, z directions are for spatial bodies",
+                        list(FORCE_DIRS)
+                    ),
+                )
+            }
+            _ => {}
+        }
+    }
     let mut missing = Vec::new();
     // An item that failed to parse was reported already; don't call it missing too.
     let required = [
@@ -253,7 +348,7 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
         check_expr(&mut l.start, &s, out);
         check_expr(&mut l.end, &s, out);
     }
-    if let Some((Origin::At(e), _, var)) = &mut d.origin {
+    if let Some((DraftOrigin::Planar(Origin::At(e), var), _)) = &mut d.origin {
         check_station(var, out);
         check_expr(
             e,
@@ -293,9 +388,11 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
             ..all
         };
         check_expr(&mut h.mass, &s, out);
-        check_expr(&mut h.inertia, &s, out);
+        if let (HubInertia::Scalar(i), _) = &mut h.inertia {
+            check_expr(i, &s, out);
+        }
     }
-    for (l, var) in &mut d.loads {
+    for DraftLoad { spec: l, var, .. } in &mut d.loads {
         let (at, place) = match &mut l.kind {
             LoadKind::Force { at, .. } => (at, "a force's station"),
             LoadKind::Torque { at: Some(at), .. } => (at, "a torque's station"),
@@ -325,15 +422,28 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
         name_span,
         path: path.to_path_buf(),
         motion: d.motion?.0,
-        origin: d.origin?.0,
+        origin: match d.origin? {
+            (DraftOrigin::Planar(o, _), _) => o,
+            (DraftOrigin::Point(_), _) => return None,
+        },
         params,
         line: d.line?,
         mass_per_length: d.mass_per_length?.0,
         fields,
         strain_energy: d.strain_energy?.0,
-        hub: d.hub,
+        hub: match d.hub {
+            None => None,
+            Some(h) => Some(Hub {
+                mass: h.mass,
+                inertia: match h.inertia.0 {
+                    HubInertia::Scalar(i) => i,
+                    HubInertia::Tensor(_) => return None,
+                },
+                span: h.span,
+            }),
+        },
         point_masses: d.point_masses.into_iter().map(|(p, _)| p).collect(),
-        loads: d.loads.into_iter().map(|(l, _)| l).collect(),
+        loads: d.loads.into_iter().map(|l| l.spec).collect(),
         mode_variants,
         mode_variants_span,
         stiffening: d.stiffening,
@@ -341,7 +451,7 @@ pub(super) fn finish(mut d: Draft, path: &Path, out: &mut Vec<Diagnostic>) -> Op
 }
 
 /// "`a`", "`a` and `b`", "`a`, `b` and `c`" of already quoted items.
-fn and_list(items: &[&str]) -> String {
+pub(super) fn and_list(items: &[&str]) -> String {
     match items {
         [] => String::new(),
         [one] => one.to_string(),

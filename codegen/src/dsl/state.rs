@@ -3,13 +3,76 @@
 use super::lex::{Locator, pos};
 use crate::error::Diagnostic;
 use crate::spec::{
-    FieldSpec, Hub, LineDomain, LoadSpec, Motion, Origin, Param, PointMass, ScalarExpr, SrcSpan,
+    Axis, FieldSpec, LineDomain, LoadSpec, Motion, Origin, Param, PointMass, ScalarExpr, SrcSpan,
 };
 use proc_macro2::Span;
 use std::collections::HashSet;
 
 /// The coordinate name written in `at(x = ..)` or `at x = ..`, checked against the line's.
 pub(super) type Station = Option<(String, SrcSpan)>;
+
+/// `origin: ..;` in either form; which one the motion takes is judged in `finish`.
+pub(super) enum DraftOrigin {
+    /// `mass_center` or `at(x = ..)` (planar), with the coordinate name used.
+    Planar(Origin, Station),
+    /// `at([x, y, z])` (spatial).
+    Point([ScalarExpr; 3]),
+}
+
+/// A hub's inertia as written: one number (planar) or a 3×3 tensor (spatial).
+pub(super) enum HubInertia {
+    Scalar(ScalarExpr),
+    Tensor(Box<[[ScalarExpr; 3]; 3]>),
+}
+
+/// `hub(..)` of either motion kind; `mass` and `inertia` are required by the syntax, the rest
+/// is judged in `finish` once the motion is known.
+pub(super) struct DraftHub {
+    pub(super) mass: ScalarExpr,
+    pub(super) center: Option<([ScalarExpr; 3], SrcSpan)>,
+    /// The inertia and where its value is.
+    pub(super) inertia: (HubInertia, SrcSpan),
+    pub(super) span: SrcSpan,
+    /// The closing `)`: where a missing `center` is reported.
+    pub(super) close: SrcSpan,
+}
+
+/// A load and what `finish` needs to judge it against the motion and the names.
+pub(super) struct DraftLoad {
+    pub(super) spec: LoadSpec,
+    /// For stations, the coordinate name used (`at x = ..`, `at right(s = ..)`).
+    pub(super) var: Station,
+    /// The direction's span (forces, gravity).
+    pub(super) dir_span: Option<SrcSpan>,
+    /// The `at` of a torque applied at a station.
+    pub(super) at_span: Option<SrcSpan>,
+}
+
+/// A field of an appendage with the span of its transverse axis.
+pub(super) struct DraftField {
+    pub(super) spec: FieldSpec,
+    pub(super) axis_span: Option<SrcSpan>,
+}
+
+/// `appendage NAME { .. }` as parsed so far.
+pub(super) struct DraftAppendage {
+    pub(super) name: String,
+    pub(super) name_span: SrcSpan,
+    /// From `appendage` to the closing `}`.
+    pub(super) span: SrcSpan,
+    /// The closing `}`: where missing items are reported.
+    pub(super) close: SrcSpan,
+    pub(super) root: Option<([ScalarExpr; 3], SrcSpan)>,
+    /// The axis, its sign, and where the value is.
+    pub(super) direction: Option<((Axis, f64), SrcSpan)>,
+    pub(super) line: Option<LineDomain>,
+    pub(super) mass_per_length: Option<(ScalarExpr, SrcSpan)>,
+    pub(super) polar_mass_moment: Option<(ScalarExpr, SrcSpan)>,
+    pub(super) fields: Vec<DraftField>,
+    pub(super) strain_energy: Option<(ScalarExpr, SrcSpan)>,
+    /// Item keys seen, parsed or not.
+    pub(super) attempted: HashSet<&'static str>,
+}
 
 /// What the items parsed so far declared; checked and assembled by [`super::names::finish`].
 #[derive(Default)]
@@ -18,22 +81,26 @@ pub(super) struct Draft {
     /// The body's closing brace: where "missing item" errors point.
     pub(super) close: Option<SrcSpan>,
     pub(super) motion: Option<(Motion, SrcSpan)>,
-    /// The origin and, for `at(x = ..)`, the coordinate name used.
-    pub(super) origin: Option<(Origin, SrcSpan, Station)>,
+    /// The origin in either form, and the item's key span.
+    pub(super) origin: Option<(DraftOrigin, SrcSpan)>,
     pub(super) params: Vec<Param>,
     pub(super) line: Option<LineDomain>,
     pub(super) mass_per_length: Option<(ScalarExpr, SrcSpan)>,
     pub(super) fields: Vec<FieldSpec>,
     pub(super) strain_energy: Option<(ScalarExpr, SrcSpan)>,
-    pub(super) hub: Option<Hub>,
-    /// Loads and, for forces, the coordinate name used after `at`.
-    pub(super) loads: Vec<(LoadSpec, Station)>,
+    pub(super) hub: Option<DraftHub>,
+    pub(super) loads: Vec<DraftLoad>,
     /// Point masses and the coordinate name used after `at`.
     pub(super) point_masses: Vec<(PointMass, Station)>,
     /// The valid mode counts of `variants: modes = [..]` and the item's span.
     pub(super) variants: Option<(Vec<(usize, SrcSpan)>, SrcSpan)>,
     /// `stiffening: geometric;`: where it is.
     pub(super) stiffening: Option<SrcSpan>,
+    /// Appendages (spatial bodies), in declaration order.
+    pub(super) appendages: Vec<DraftAppendage>,
+    /// Top-level items only planar bodies have (`line`, `field`, `mass`, ..), parsed: the key
+    /// and where it is, refused in a spatial body.
+    pub(super) planar_only: Vec<(&'static str, SrcSpan)>,
     /// Names whose declaration failed to parse: not reported again as unknown where used.
     pub(super) broken: HashSet<String>,
     /// Item keys seen, parsed or not (a broken required item is not also "missing").

@@ -9,6 +9,7 @@ use quasiflex_codegen::spec::{
 use std::path::Path;
 
 mod errors;
+mod spatial;
 
 fn body_path(name: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -91,7 +92,7 @@ fn shipped_planar_beam() {
     }
     assert_eq!(spec.loads[1].name, "push");
     match &spec.loads[1].kind {
-        LoadKind::Force { dir, at } => {
+        LoadKind::Force { dir, at, .. } => {
             assert_eq!(*dir, ForceDir::BodyY);
             assert_eq!(show(at), "(/ L 2)");
         }
@@ -117,7 +118,7 @@ fn shipped_planar_beam_end() {
     assert_eq!(spec.fields[0].family, Family::Polynomial { modes: 4 });
     assert_eq!(spec.loads[1].name, "thrust");
     match &spec.loads[1].kind {
-        LoadKind::Force { dir, at } => {
+        LoadKind::Force { dir, at, .. } => {
             assert_eq!(*dir, ForceDir::InertialY);
             assert_eq!(show(at), "L");
         }
@@ -190,8 +191,7 @@ fn items_optional_and_variants() {
         "    /// rigid hub at the origin\n    hub(inertia = 0.2 * b, mass = 5.0);\n    \
          param c = a / 2.0;\n    load f: force(inertial_x) at x = c;\n    strain_energy",
     )
-    .replace("free_free_beam(modes = 4)", "polynomial(degree = 5)")
-    .replace("planar", "spatial");
+    .replace("free_free_beam(modes = 4)", "polynomial(degree = 5)");
     let spec = parse(&body).unwrap();
     let hub = spec.hub.as_ref().unwrap();
     assert_eq!(
@@ -199,7 +199,7 @@ fn items_optional_and_variants() {
         ("5".into(), "(* 0.2 b)".into())
     );
     assert_eq!(spec.fields[0].family, Family::Polynomial { modes: 4 });
-    assert_eq!(spec.motion, Motion::Spatial);
+    assert_eq!(spec.motion, Motion::Planar);
     assert_eq!(param(&spec, "c"), "(/ a 2)");
     let body = edit("free_free_beam(modes = 4)", "clamped_free_beam(modes = 64)");
     assert_eq!(
