@@ -145,6 +145,7 @@ fn stiffened_full_model_conserves_energy_and_momentum_in_free_motion() {
         omega: 3.0,
         q: Vec::new(),
         p: Vec::new(),
+        ..Initial::default()
     };
     let (y, x) = b.initial_state(&initial, &[0.05, -0.01, 0.002, 0.0], &[0.0, 0.1, 0.0, 0.0]);
     let (e0, h0) = (b.state_energy(&y, &x), b.state_momentum(&y, &x));

@@ -116,8 +116,8 @@ impl BodyInfo {
 /// A generated body, as the runtime and the command line use it. Implemented by generated code
 /// only; everything the caller passes and receives is in the full model's coordinates.
 ///
-/// The state slices of [`Body::state_energy`], [`Body::state_momentum`], [`Body::attitude`] and
-/// [`Body::inertial_residuals`] must have the body's sizes (`info().coordinates.len()` and
+/// The state slices of [`Body::state_energy`], [`Body::state_momentum`], [`Body::attitude`],
+/// [`Body::attitude_error`] and [`Body::inertial_residuals`] must have the body's sizes (`info().coordinates.len()` and
 /// `info().velocities.len()`; the rigid part's for the zero order); the generated code panics
 /// otherwise. [`Body::simulate`] checks its initial state and returns an error instead.
 pub trait Body: Sync + 'static {
@@ -143,8 +143,20 @@ pub trait Body: Sync + 'static {
     /// Inertial linear and angular momentum of a full state.
     fn state_momentum(&self, y: &[f64], x: &[f64]) -> Momentum;
 
-    /// The attitude the charts and errors compare, rad (planar: `θ`).
+    /// The attitude as one angle, rad: planar `θ`; spatial, the rotation angle from the
+    /// identity ([`crate::attitude::rotation_angle_between`] of `IDENTITY` and `y[3..7]`), which
+    /// says how far the body turned but not about what. Compare two attitudes with
+    /// [`Body::attitude_error`], not by the difference of these.
     fn attitude(&self, y: &[f64]) -> f64;
+
+    /// The attitude error between two coordinate vectors, rad. The default,
+    /// `|attitude(ya) − attitude(yb)|`, is the planar one; a spatial body overrides it with the
+    /// angle of the rotation between them
+    /// ([`crate::attitude::rotation_angle_between`] over `y[3..7]`), which is zero only for
+    /// equal attitudes.
+    fn attitude_error(&self, ya: &[f64], yb: &[f64]) -> f64 {
+        (self.attitude(ya) - self.attitude(yb)).abs()
+    }
 
     /// Residuals of the zero- and first-order equations in inertial coordinates (THEORY 5.4,
     /// eqs. (17)–(23) for a planar body), from the compiled generated functions:

@@ -206,6 +206,24 @@ where
     fn factorizations(&self) -> usize {
         self.factorizations
     }
+
+    /// [`FullModel::project`] on the coordinates `y`.
+    fn project(&mut self, z: &mut SVector<f64, N>) -> f64 {
+        project_rows::<NY, N>(z, 0, |y| self.model.project(y))
+    }
+}
+
+/// `project` applied to the `K` rows of `z` from `start`, written back (unchanged rows are
+/// written back as they were, so a projection that changes nothing changes no bit).
+pub(crate) fn project_rows<const K: usize, const N: usize>(
+    z: &mut SVector<f64, N>,
+    start: usize,
+    project: impl FnOnce(&mut SVector<f64, K>) -> f64,
+) -> f64 {
+    let mut y = z.fixed_rows::<K>(start).into_owned();
+    let e = project(&mut y);
+    z.fixed_rows_mut::<K>(start).copy_from(&y);
+    e
 }
 
 /// The rigid (zero-order) model alone, state `[y0; x0]`, `N = NY0 + NX0`. `M0r` is
@@ -290,6 +308,11 @@ where
 
     fn factorizations(&self) -> usize {
         1
+    }
+
+    /// [`ZeroOrderModel::project`] on `y0`.
+    fn project(&mut self, z: &mut SVector<f64, N>) -> f64 {
+        project_rows::<NY0, N>(z, 0, |y0| self.zero.project(y0))
     }
 }
 
@@ -457,6 +480,12 @@ where
 
     fn factorizations(&self) -> usize {
         2
+    }
+
+    /// [`ZeroOrderModel::project`] on the zero order's `y0`, which holds the quaternion; the
+    /// first order's `π1` is a rotation vector and needs none.
+    fn project(&mut self, z: &mut SVector<f64, N>) -> f64 {
+        project_rows::<NY0, N>(z, 0, |y0| self.zero.project(y0))
     }
 }
 

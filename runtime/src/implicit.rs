@@ -34,7 +34,7 @@ use crate::linalg::{Factorization, Lu};
 use crate::model::FullModel;
 use crate::ode::{
     IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Stats, Stretches, check_outputs,
-    check_step, first_non_finite, flush_subnormals,
+    check_step, first_non_finite, flush_subnormals, project_step,
 };
 use nalgebra::{SMatrix, SVector};
 use std::ops::ControlFlow;
@@ -435,6 +435,9 @@ impl Integrator for GeneralizedAlpha {
                     }
                     t = t1;
                     z = z1;
+                    // The carried rates stay those of the unprojected state: they differ by
+                    // the projection, within the Newton tolerance.
+                    project_step(sys, &mut z, &mut stats);
                     flush_subnormals(&mut z);
                     rates = Some((zd1, f1));
                     stats.steps += 1;

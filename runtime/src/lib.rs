@@ -10,6 +10,8 @@
 //!   generated one for the full model) ([`implicit`]);
 //! * adapters that turn models into ODEs, including the perturbation driver that advances zero
 //!   and first order together as one system (THEORY 4.10) ([`driver`]);
+//! * unit-quaternion attitude of a spatial body ([`attitude`]): direction cosines, products,
+//!   rotation angles and vectors between attitudes, the small-rotation composition;
 //! * the object-safe view of a generated body ([`body`]: its declared names, sizes and shapes,
 //!   the registry a build script writes, and [`include_bodies!`]) and one run of a scene on it
 //!   behind an interface without const sizes ([`simulate`]);
@@ -23,6 +25,7 @@
 // `!(x > 0.0)` is deliberate throughout: it also rejects NaN, which `x <= 0.0` would let through.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod attitude;
 pub mod body;
 pub mod driver;
 pub mod exponential;

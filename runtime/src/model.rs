@@ -112,6 +112,14 @@ pub trait FullModel<const NY: usize, const NX: usize> {
         None
     }
 
+    /// Puts a coordinate vector back on its constraint after an accepted integrator step
+    /// (never inside the stages): a spatial model renormalises its quaternion `y[3..7]`
+    /// ([`crate::attitude::quat_normalise`]) and returns `| |e| − 1 |` from before. The
+    /// default (a planar model, which has no constraint) changes nothing and returns 0.
+    fn project(&self, _y: &mut SVector<f64, NY>) -> f64 {
+        0.0
+    }
+
     /// `∂(S(y) x)/∂y` into `jy` (zeroed by the caller); `∂(S x)/∂x = S(y)` is the kinematics at
     /// unit vectors. `None`: the model has none.
     fn kinematics_jacobian(
@@ -152,6 +160,14 @@ pub trait ZeroOrderModel<const NY0: usize, const NX0: usize> {
         u: &[f64],
         f0: &mut SVector<f64, NX0>,
     );
+
+    /// As [`FullModel::project`], for the zero-order coordinates: a spatial model
+    /// renormalises the quaternion `y0[3..7]` and returns `| |e| − 1 |` from before; the
+    /// default changes nothing and returns 0. The first-order coordinates need none (`π1` is
+    /// a rotation vector).
+    fn project(&self, _y0: &mut SVector<f64, NY0>) -> f64 {
+        0.0
+    }
 }
 
 /// The zero-order motion at one instant, the point about which the first-order model is

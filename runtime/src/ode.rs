@@ -61,10 +61,31 @@ pub trait OdeSystem<const N: usize> {
     fn breakpoints(&self) -> Vec<f64> {
         Vec::new()
     }
+
+    /// Puts the state back on its constraint manifold; every integrator calls it once after
+    /// each accepted step, never inside the stages (a spatial model renormalises its
+    /// quaternion, [`crate::model::FullModel::project`]). Returns the constraint error from
+    /// before the projection (`| |e| − 1 |`), which [`Stats::max_norm_error`] collects. The
+    /// default changes nothing and returns 0, so an unconstrained system's numerics are those
+    /// without the hook.
+    fn project(&mut self, _z: &mut SVector<f64, N>) -> f64 {
+        0.0
+    }
+}
+
+/// `sys.project(z)` folded into `stats`: the one call every integrator makes after a step.
+pub(crate) fn project_step<const N: usize, S: OdeSystem<N>>(
+    sys: &mut S,
+    z: &mut SVector<f64, N>,
+    stats: &mut Stats,
+) {
+    let e = sys.project(z);
+    // `f64::max` drops a NaN; a non-finite state is reported by the finiteness check.
+    stats.max_norm_error = stats.max_norm_error.max(e);
 }
 
 /// Solver statistics of one run. Worth snapshotting in tests: a change in step control shows.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct Stats {
     /// Accepted steps.
     pub steps: usize,
@@ -74,6 +95,9 @@ pub struct Stats {
     pub rhs_evals: usize,
     /// Matrix factorisations reported by the system during the run.
     pub factorizations: usize,
+    /// The largest constraint error [`OdeSystem::project`] found after a step (a spatial
+    /// body: `| |e| − 1 |` of the quaternion before its renormalisation); 0 without one.
+    pub max_norm_error: f64,
 }
 
 /// Integration failure, with the time at which it happened.
@@ -420,6 +444,7 @@ where
                 }
                 t = t1;
                 y = y1;
+                project_step(sys, &mut y, &mut stats);
                 flush_subnormals(&mut y);
                 stats.steps += 1;
             }
@@ -849,6 +874,13 @@ impl Integrator for Dopri5 {
             stage_failures = 0;
             failure = None;
             if err <= 1.0 {
+                let mut step = step;
+                // Projected before the outputs, so that the state reported at the step's end
+                // is the one the next step starts from; the dense output between interpolates
+                // towards it. The FSAL stage `k7` stays the one at the unprojected end: the
+                // two differ by the projection, which is within the tolerance, and a fresh
+                // evaluation would cost a seventh right-hand side per step.
+                project_step(sys, &mut step.y1, &mut stats);
                 let t_new = if at_target { target } else { t + h };
                 while next_out < t_out.len() && t_out[next_out] <= t_new {
                     let to = t_out[next_out];

@@ -338,6 +338,12 @@ where
     fn breakpoints(&self) -> Vec<f64> {
         breakpoints(&self.loads, &self.law)
     }
+
+    /// [`FullModel::project`] on `y` (the prescribed entries are overwritten by the law at
+    /// every evaluation anyway).
+    fn project(&mut self, z: &mut SVector<f64, N>) -> f64 {
+        crate::driver::project_rows::<NY, N>(z, 0, |y| self.model.project(y))
+    }
 }
 
 /// The perturbation model with prescribed rigid motion, state `[y0; x0; y1; x1]`: the zero
@@ -544,6 +550,11 @@ where
 
     fn breakpoints(&self) -> Vec<f64> {
         breakpoints(&self.loads, &self.law)
+    }
+
+    /// [`ZeroOrderModel::project`] on `y0`.
+    fn project(&mut self, z: &mut SVector<f64, N>) -> f64 {
+        crate::driver::project_rows::<NY0, N>(z, 0, |y0| ZeroOrderModel::project(&self.body, y0))
     }
 }
 

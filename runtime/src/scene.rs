@@ -17,6 +17,9 @@
 //! omega = 0.0
 //! q = [0.0, 0.0, 0.0, 0.0]
 //! p = [0.0, 0.0, 0.0, 0.0]
+//! # a spatial body instead: r = [x, y, z], v = [vx, vy, vz], omega = [wx, wy, wz] (body
+//! # components), attitude = { axis = [0.0, 0.0, 1.0], angle = 0.5 } or
+//! # quaternion = [e0, e1, e2, e3] (scalar first)
 //! [loads.torque]           # keyed by the body's load names
 //! kind = "bang_bang"
 //! amplitude = 5.0
@@ -33,7 +36,8 @@
 //! Parsing checks the shape of the file (syntax, unknown keys, types) and every value that
 //! needs no body (finite numbers, positive times and tolerances, output interval within the
 //! run, load parameters); [`Scene::validate`] checks it against a body (number of modes, load
-//! names). Every error reads `file:line:col: key: what is wrong and what would be right`,
+//! names), [`Scene::validate_body`] also against its motion kind (a planar block for a planar
+//! body, a spatial one for a spatial body). Every error reads `file:line:col: key: what is wrong and what would be right`,
 //! then the line with the culprit underlined; the source map kept in the scene lets
 //! `validate` (and callers, through [`Scene::error_at`]) point into the file too.
 
@@ -167,35 +171,61 @@ impl Integrator for IntegratorSpec {
     }
 }
 
-/// Initial state of a planar body: inertial position and orientation of the body frame,
-/// body-frame quasi-velocities, modal coordinates and velocities.
+/// Initial state: inertial position and orientation of the body frame, body-frame
+/// quasi-velocities, modal coordinates and velocities.
+///
+/// A planar body takes `r = [x, y]`, `theta`, `v = [vx, vy]` and a number `omega`; a spatial
+/// one `r = [x, y, z]`, `v = [vx, vy, vz]`, `omega = [ωx, ωy, ωz]` (body components) and its
+/// attitude as `attitude = { axis = [..], angle = .. }` or `quaternion = [e0, e1, e2, e3]`
+/// (identity if neither). Parsing refuses a block that mixes the two kinds;
+/// [`Scene::validate_body`] refuses one of the other kind than the body. In the file `omega`
+/// is one key; here a number lands in [`Initial::omega`], an array in [`Initial::omega_body`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "initial::RawInitial", into = "initial::RawInitial")]
 pub struct Initial {
-    /// `[Rx, Ry]`, m (inertial). A `Vec`, so that a wrong length is reported by the scene's
-    /// checks in its own words (and at the value) rather than by serde.
-    #[serde(default = "zero2")]
+    /// `[Rx, Ry]` (planar) or `[Rx, Ry, Rz]` (spatial), m (inertial). A `Vec`, so that a wrong
+    /// length is reported by the scene's checks in its own words (and at the value) rather
+    /// than by serde. Omitted: zeros, three of them if the block is spatial.
     pub r: Vec<f64>,
-    /// `θ`, rad.
-    #[serde(default)]
+    /// `θ`, rad (planar).
     pub theta: f64,
-    /// `[Vx, Vy]`, m/s (body components).
-    #[serde(default = "zero2")]
+    /// `[Vx, Vy]` or `[Vx, Vy, Vz]`, m/s (body components); omitted as `r`.
     pub v: Vec<f64>,
-    /// `ω`, rad/s.
-    #[serde(default)]
+    /// `ω`, rad/s (planar; 0 when `omega` is written as an array).
     pub omega: f64,
     /// Modal coordinates, one per mode (empty = all zero).
-    #[serde(default)]
     pub q: Vec<f64>,
     /// Modal velocities, one per mode (empty = all zero).
-    #[serde(default)]
     pub p: Vec<f64>,
+    /// `[ωx, ωy, ωz]`, rad/s, body components (spatial): `omega` written as an array.
+    pub omega_body: Option<Vec<f64>>,
+    /// The initial attitude as a rotation from the inertial axes (spatial).
+    pub attitude: Option<AxisAngle>,
+    /// The initial attitude as a unit quaternion `[e0, e1, e2, e3]`, scalar first (spatial);
+    /// normalised by [`spatial_initial`] (parsing refuses one off unit norm by more than
+    /// [`QUATERNION_NORM_TOLERANCE`]).
+    pub quaternion: Option<Vec<f64>>,
 }
 
-fn zero2() -> Vec<f64> {
-    vec![0.0; 2]
+impl Default for Initial {
+    /// A planar body at rest at the origin.
+    fn default() -> Self {
+        Self {
+            r: vec![0.0; 2],
+            theta: 0.0,
+            v: vec![0.0; 2],
+            omega: 0.0,
+            q: Vec::new(),
+            p: Vec::new(),
+            omega_body: None,
+            attitude: None,
+            quaternion: None,
+        }
+    }
 }
+
+mod initial;
+pub use initial::{AxisAngle, QUATERNION_NORM_TOLERANCE, spatial_initial};
 
 /// A scene file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -621,11 +651,25 @@ fn expected(key: &str) -> Option<&'static str> {
         "integrator" => {
             "a table: `method = \"dopri5\"` with `rtol` and `atol`, `method = \"rk4\"`, `\"exp_rk4\"` or `\"trapezoidal\"` with `step`, or `method = \"generalized_alpha\"` with `step` and `rho_inf`"
         }
-        "initial" => "a table of `r`, `theta`, `v`, `omega`, `q` and `p`, each optional",
-        "r" => "the position `[x, y]` in m, e.g. `r = [0.0, 0.0]`",
-        "v" => "the body-frame velocity `[vx, vy]` in m/s, e.g. `v = [0.0, 0.0]`",
+        "initial" => {
+            "a table of `r`, `theta`, `v`, `omega`, `q` and `p` (a spatial body: `attitude` or `quaternion` instead of `theta`), each optional"
+        }
+        "r" => "the position `[x, y]` (spatial: `[x, y, z]`) in m, e.g. `r = [0.0, 0.0]`",
+        "v" => {
+            "the body-frame velocity `[vx, vy]` (spatial: `[vx, vy, vz]`) in m/s, e.g. `v = [0.0, 0.0]`"
+        }
         "theta" => "the angle in rad, e.g. `theta = 0.0`",
-        "omega" => "the angular rate in rad/s, e.g. `omega = 1.0`",
+        "omega" => {
+            "the angular rate in rad/s, e.g. `omega = 1.0` (spatial: body components `[ωx, ωy, ωz]`)"
+        }
+        "quaternion" => {
+            "the attitude as a unit quaternion, scalar first, e.g. `quaternion = [1.0, 0.0, 0.0, 0.0]`"
+        }
+        "attitude" => {
+            "the attitude as a rotation, e.g. `attitude = { axis = [0.0, 0.0, 1.0], angle = 0.5 }`"
+        }
+        "axis" => "the rotation axis `[x, y, z]`, e.g. `axis = [0.0, 0.0, 1.0]`",
+        "angle" => "the rotation angle in rad, e.g. `angle = 0.5`",
         "q" => "the modal coordinates, one per mode, e.g. `q = [0.0, 0.0, 0.0, 0.0]`",
         "p" => "the modal velocities, one per mode, e.g. `p = [0.0, 0.0, 0.0, 0.0]`",
         "method" => {
@@ -902,39 +946,7 @@ impl Scene {
             )?;
         }
         self.check_integrator(path)?;
-        let i = &self.initial;
-        for (key, v) in [("initial.r", &i.r), ("initial.v", &i.v)] {
-            if v.len() != 2 {
-                bad(
-                    key,
-                    format!(
-                        "expected 2 values `[x, y]` (the motion is planar), got {}",
-                        v.len()
-                    ),
-                )?;
-            }
-        }
-        let scalars = [("initial.theta", i.theta), ("initial.omega", i.omega)];
-        let arrays = [
-            ("initial.r", &i.r),
-            ("initial.v", &i.v),
-            ("initial.q", &i.q),
-            ("initial.p", &i.p),
-        ];
-        for (key, v) in
-            scalars
-                .into_iter()
-                .map(|(k, v)| (k.to_string(), v))
-                .chain(arrays.iter().flat_map(|(k, a)| {
-                    a.iter()
-                        .enumerate()
-                        .map(move |(j, &v)| (format!("{k}[{j}]"), v))
-                }))
-        {
-            if !v.is_finite() {
-                bad(&key, format!("must be a finite number, got {}", num(v)))?;
-            }
-        }
+        self.check_initial(path)?;
         for (name, profile) in &self.loads {
             self.check_load(path, name, profile)?;
         }

@@ -97,6 +97,32 @@ pub struct RunOutcome {
     pub restarts: Vec<f64>,
 }
 
+impl RunOutcome {
+    /// The largest `| |e| − 1 |` of the quaternion before each renormalisation
+    /// ([`Stats::max_norm_error`]) for a spatial body; `None` for a planar one, which has no
+    /// constraint to keep.
+    pub fn max_norm_error(&self, info: &BodyInfo) -> Option<f64> {
+        match info.motion {
+            MotionKind::Planar => None,
+            MotionKind::Spatial => Some(self.stats.max_norm_error),
+        }
+    }
+
+    /// The solver's work in one phrase, `steps = 120 (3 rejected), rhs = 722`, and for a
+    /// spatial body `, max | |e| − 1 | = 3.1e-14` (before each renormalisation).
+    pub fn summary(&self, info: &BodyInfo) -> String {
+        let s = &self.stats;
+        let mut text = format!(
+            "steps = {} ({} rejected), rhs = {}",
+            s.steps, s.rejected, s.rhs_evals
+        );
+        if let Some(e) = self.max_norm_error(info) {
+            text.push_str(&format!(", max | |e| − 1 | = {e:.1e}"));
+        }
+        text
+    }
+}
+
 /// Why a run failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SimulateError {
@@ -679,6 +705,7 @@ where
             stats.rejected += o.stats.rejected;
             stats.rhs_evals += o.stats.rhs_evals;
             stats.factorizations += o.stats.factorizations;
+            stats.max_norm_error = stats.max_norm_error.max(o.stats.max_norm_error);
         }
         let next = match (&result, restart) {
             (Ok(_), Some((t, state))) => Some(

@@ -260,6 +260,9 @@ where
                     let y1n = rhs.fixed_rows::<NY1>(0).into_owned();
                     let x1n = rhs.fixed_rows::<NX1>(NY1).into_owned();
                     z = Self::state(&y0n, &x0n, &y1n, &x1n);
+                    // The coefficients carried into the next step are those at the unprojected
+                    // zero order: they differ by the projection, far below the step's error.
+                    crate::ode::project_step(self, &mut z, &mut stats);
                     crate::ode::flush_subnormals(&mut z);
                     t = if i + 1 == stretch.steps {
                         stretch.end

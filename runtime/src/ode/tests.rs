@@ -273,7 +273,8 @@ fn dopri5_stats_snapshot_on_kepler() {
             steps: 96,
             rejected: 3,
             rhs_evals: 596,
-            factorizations: 0
+            factorizations: 0,
+            max_norm_error: 0.0,
         }
     );
 }
