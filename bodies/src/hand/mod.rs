@@ -39,6 +39,7 @@ pub mod corotational;
 pub mod dalembert;
 pub mod planar_beam;
 pub mod printed;
+pub mod spatial;
 pub mod witness;
 
 /// Body integrals of the planar beam, THEORY (S1): `m = ∫dm`, `s_o = S_o = ∫x dm`,
