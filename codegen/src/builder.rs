@@ -10,6 +10,7 @@
 use crate::emit::OpCount;
 use crate::error::SourceError;
 use crate::pipeline::{Emitted, Source, module_name};
+use crate::spec::Declared;
 use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -264,7 +265,11 @@ impl Builder {
         modules: &mut BTreeMap<String, PathBuf>,
     ) -> Result<Vec<(Emitted, f64)>, BuildError> {
         let start = Instant::now();
-        let parsed = Source::read(path)?.parse()?;
+        let source = Source::read(path)?;
+        if let Declared::Spatial(spec) = source.parse_declared()? {
+            return self.generate_spatial(path, source, spec, modules, start);
+        }
+        let parsed = source.parse()?;
         let mut counts: Vec<Option<usize>> = vec![None];
         let declared = parsed.spec.mode_variants.iter().copied();
         let given = self
@@ -300,6 +305,45 @@ impl Builder {
                 .integrate()?
                 .derive()?
                 .emit()?;
+            if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
+                return Err(BuildError::DuplicateModule {
+                    module: e.naming.module.clone(),
+                    first: prev,
+                    second: path.to_path_buf(),
+                });
+            }
+            out.push((e, t.elapsed().as_secs_f64()));
+        }
+        Ok(out)
+    }
+}
+
+impl Builder {
+    /// A spatial body file and its mode-count variants.
+    fn generate_spatial(
+        &self,
+        path: &Path,
+        source: Source,
+        spec: crate::spec::SpatialBodySpec,
+        modules: &mut BTreeMap<String, PathBuf>,
+        start: Instant,
+    ) -> Result<Vec<(Emitted, f64)>, BuildError> {
+        let mut counts: Vec<Option<usize>> = vec![None];
+        let given = self
+            .variants
+            .get(&module_name(path))
+            .into_iter()
+            .flatten()
+            .copied();
+        for k in spec.mode_variants.iter().copied().chain(given) {
+            if !counts.contains(&Some(k)) {
+                counts.push(Some(k));
+            }
+        }
+        let mut out = Vec::new();
+        for (i, k) in counts.into_iter().enumerate() {
+            let t = if i == 0 { start } else { Instant::now() };
+            let e = crate::pipeline::derive_spatial(source.clone(), spec.clone(), k)?.emit()?;
             if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
                 return Err(BuildError::DuplicateModule {
                     module: e.naming.module.clone(),

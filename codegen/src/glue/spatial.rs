@@ -399,7 +399,7 @@ pub fn emit_spatial_glue(
                 2.0 * v.atan2(y[3].abs())
             }
             fn attitude_error(&self, ya: &[f64], yb: &[f64]) -> f64 {
-                #rt::attitude::rotation_angle_between(&ya[3..7], &yb[3..7])
+                #rt::attitude::rotation_angle_between(&[ya[3], ya[4], ya[5], ya[6]], &[yb[3], yb[4], yb[5], yb[6]])
             }
             fn inertial_residuals(&self, _zero: [&[f64]; 3], _first: [&[f64]; 3], _u: &[f64]) -> Option<Vec<f64>> {
                 None
