@@ -4,6 +4,7 @@
 //! `INSTA_UPDATE=always cargo test -p quasiflex-codegen --test bad_bodies` rewrites them;
 //! review the diff as a user would read the messages.
 
+use quasiflex_codegen::spec::Declared;
 use quasiflex_codegen::{body, dsl};
 use std::path::{Path, PathBuf};
 
@@ -26,10 +27,12 @@ fn corpus() -> Vec<PathBuf> {
 fn refusal(rel: &Path) -> Option<String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let src = std::fs::read_to_string(root.join(rel)).expect("readable body");
-    // A body is refused if it, or one of the variants it asks for, cannot be built.
-    let err = match dsl::parse_body(rel, &src) {
+    // A body is refused if it, or one of the variants it asks for, cannot be built. Spatial
+    // bodies are judged by the parser only here (every one in the corpus is a parse error).
+    let err = match dsl::parse_declared(rel, &src) {
         Err(e) => e,
-        Ok(spec) => match body::integrate(&spec, &src) {
+        Ok(Declared::Spatial(_)) => return None,
+        Ok(Declared::Planar(spec)) => match body::integrate(&spec, &src) {
             Err(e) => e,
             Ok(_) => spec
                 .mode_variants

@@ -1,13 +1,16 @@
 //! Mutated bodies: 10 000 sources made from the two shipped bodies (and a third that uses the
-//! hub, point masses, a torque at a station and variants) by deleting, duplicating and swapping
-//! tokens or characters, putting extreme numbers in, inserting punctuation or items, and
-//! truncating. Each goes through `parse_body` and, when it parses, `body::integrate` (and
-//! `integrate_variant` for each variant it declares), on a worker thread: no panic, no case
-//! slower than a bound (a hang fails rather than blocks), every diagnostic at
-//! `path:line:col` inside the file, and every accepted body physical.
+//! hub, point masses, a torque at a station and variants, and 2 000 of a spatial body with a
+//! hub and two appendages) by deleting, duplicating and swapping tokens or characters, putting
+//! extreme numbers in, inserting punctuation or items, and truncating. Each goes through
+//! `parse_declared` and, when a planar body parses, `body::integrate` (and `integrate_variant`
+//! for each variant it declares), on a worker thread: no panic, no case slower than a bound (a
+//! hang fails rather than blocks), every diagnostic at `path:line:col` inside the file, and
+//! every accepted planar body physical. A spatial body that parses is checked for the shape the
+//! parser promises (appendages with fields, force stations on declared appendages).
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence, RngSeed};
+use quasiflex_codegen::spec::{Declared, FieldKind, LoadKind, SpatialBodySpec};
 use quasiflex_codegen::{body, dsl};
 use std::path::Path;
 use std::sync::mpsc;
@@ -37,6 +40,92 @@ body HubArm {
     load push: force(inertial_y) at x = L / 2.0;
 }
 ";
+
+/// A spatial body with every spatial item: origin, hub tensor, two appendages with fields of
+/// the three kinds, the three loads, variants.
+const CRAFT: &str = "/// A hub with two appendages.
+body Craft {
+    motion: spatial;
+    origin: at([1.0, 0.0, 0.0]);
+    param L = 6.0;
+    param rho_a = 3.0;
+    hub(mass = 400.0, center = [0.0, 0.0, 0.0],
+        inertia = [[300.0, 5.0, 0.0], [5.0, 250.0, 0.0], [0.0, 0.0, 350.0]]);
+    appendage right {
+        root = [1.0, 0.0, 0.0];
+        direction = x;
+        line s in 0.0 .. L;
+        mass_per_length = rho_a * (1.0 - 0.1 * s / L);
+        polar_mass_moment = 0.4;
+        field v: transverse(y) = clamped_free_beam(modes = 2);
+        field w: transverse(z) = clamped_free_beam(modes = 2);
+        field phi: torsion = clamped_free_rod(modes = 1);
+        field u: axial = clamped_free_rod(modes = 1);
+        strain_energy = 0.5 * 12000.0 * dx2(v) * dx2(v) + 0.5 * 1200.0 * dx2(w) * dx2(w)
+            + 0.5 * 900.0 * dx(phi) * dx(phi) + 0.5 * 1.0e6 * dx(u) * dx(u);
+    }
+    appendage left {
+        root = [-1.0, 0.0, 0.0];
+        direction = -x;
+        line r in 0.0 .. L;
+        mass_per_length = rho_a;
+        field vl: transverse(y) = polynomial(degree = 3);
+        strain_energy = 0.5 * 12000.0 * dx2(vl) * dx2(vl);
+    }
+    load slew: torque(z);
+    load push: force(body_z) at right(s = L);
+    load g: gravity(inertial_z);
+    variants: modes = [1, 3];
+}
+";
+
+/// Names and items of spatial bodies, for the spatial seed only (the planar cases keep theirs).
+const SPATIAL_NAMES: &[&str] = &[
+    "s",
+    "r",
+    "right",
+    "left",
+    "appendage",
+    "root",
+    "direction",
+    "polar_mass_moment",
+    "torsion",
+    "axial",
+    "transverse",
+    "gravity",
+    "center",
+    "inertia",
+    "clamped_free_rod",
+    "body_z",
+    "inertial_z",
+    "x",
+    "y",
+    "z",
+    "planar",
+    "spatial",
+    "line",
+    "field",
+    "v",
+    "phi",
+];
+
+const SPATIAL_ITEMS: &[&str] = &[
+    "appendage a { root = [0.0, 1.0, 0.0]; direction = y; line t in 0.0 .. 1.0; \
+     mass_per_length = 1.0; field q: transverse(x) = clamped_free_beam(modes = 1); \
+     strain_energy = dx2(q) * dx2(q); }",
+    "appendage b { }",
+    "field k: torsion = clamped_free_rod(modes = 2);",
+    "polar_mass_moment = 0.0;",
+    "load f: force(inertial_x) at left(r = 1.0);",
+    "load f: force(body_x) at right(s = 0.0);",
+    "load t: torque(x) at s = 0.0;",
+    "load g2: gravity(inertial_x);",
+    "hub(mass = 1.0, inertia = 0.1);",
+    "origin: at([0.0, 0.0]);",
+    "root = [[1.0, 0.0, 0.0]];",
+    "direction = -z;",
+    "mass m: point(mass = 1.0) at s = 0.0;",
+];
 
 /// Time allowed for one case: above the slowest seen (0.2 s in release: `modes = 64` of
 /// polynomials, integrated in full before M̂0 refuses them), far below a hang. Debug builds
@@ -116,6 +205,9 @@ enum Mutation {
     DeleteChar(usize),
     DuplicateChar(usize),
     Truncate(usize),
+    /// As `Name` and `InsertItem`, from the spatial lists.
+    SpatialName(usize, usize),
+    InsertSpatialItem(usize, usize),
 }
 
 fn mutation() -> impl Strategy<Value = Mutation> {
@@ -131,6 +223,16 @@ fn mutation() -> impl Strategy<Value = Mutation> {
         1 => i().prop_map(Mutation::DeleteChar),
         1 => i().prop_map(Mutation::DuplicateChar),
         1 => i().prop_map(Mutation::Truncate),
+    ]
+}
+
+/// The planar edits, and names and items of spatial bodies.
+fn spatial_mutation() -> impl Strategy<Value = Mutation> {
+    let i = || 0usize..10_000;
+    prop_oneof![
+        6 => mutation(),
+        1 => (i(), 0..SPATIAL_NAMES.len()).prop_map(|(a, b)| Mutation::SpatialName(a, b)),
+        1 => (i(), 0..SPATIAL_ITEMS.len()).prop_map(|(a, b)| Mutation::InsertSpatialItem(a, b)),
     ]
 }
 
@@ -199,6 +301,14 @@ fn apply(src: &str, m: &Mutation) -> String {
                 t[i] = NAMES[v].to_string();
             }
         }
+        Mutation::SpatialName(k, v) => {
+            if let Some(i) = nth(&t, k, is_name) {
+                t[i] = SPATIAL_NAMES[v].to_string();
+            }
+        }
+        Mutation::InsertSpatialItem(i, p) => {
+            t.insert(i % (n + 1), format!(" {} ", SPATIAL_ITEMS[p]))
+        }
         Mutation::InsertPunct(i, p) => t.insert(i % (n + 1), PUNCT[p].to_string()),
         Mutation::InsertItem(i, p) => t.insert(i % (n + 1), format!(" {} ", ITEMS[p])),
         Mutation::DeleteChar(i) => {
@@ -224,8 +334,9 @@ fn apply(src: &str, m: &Mutation) -> String {
 /// Parses and integrates `src`; Err with what broke.
 fn check(src: &str) -> Result<(), String> {
     let path = Path::new("m.body");
-    let spec = match dsl::parse_body(path, src) {
-        Ok(spec) => spec,
+    let spec = match dsl::parse_declared(path, src) {
+        Ok(Declared::Planar(spec)) => spec,
+        Ok(Declared::Spatial(spec)) => return spatial_shape(&spec),
         Err(e) => return located(&e, src),
     };
     // The body, then each variant it declares (as the builder will).
@@ -251,6 +362,53 @@ fn check(src: &str) -> Result<(), String> {
             Ok(())
         }
     })
+}
+
+/// What the parser promises of an accepted spatial body: appendages with fields, field names
+/// unique, torsion and axial fields along the line, forces on declared appendages at their own
+/// coordinate, torques without a station.
+fn spatial_shape(s: &SpatialBodySpec) -> Result<(), String> {
+    let mut names = std::collections::HashSet::new();
+    if s.appendages.is_empty() {
+        return Err("accepted a spatial body without appendages".into());
+    }
+    for a in &s.appendages {
+        if a.fields.is_empty() {
+            return Err(format!("accepted appendage `{}` without fields", a.name));
+        }
+        for f in &a.fields {
+            if !names.insert(f.name.clone()) {
+                return Err(format!("accepted field `{}` twice", f.name));
+            }
+            let along = f.direction == a.direction.0;
+            if along != (f.kind != FieldKind::Transverse) {
+                return Err(format!(
+                    "field `{}` has direction {:?}",
+                    f.name, f.direction
+                ));
+            }
+            if f.kind == FieldKind::Torsion && a.polar_mass_moment.is_none() {
+                return Err(format!(
+                    "torsion field `{}` without polar_mass_moment",
+                    f.name
+                ));
+            }
+        }
+    }
+    for l in &s.loads {
+        match &l.kind {
+            LoadKind::Force {
+                on: Some((app, _)), ..
+            } if !s.appendages.iter().any(|a| a.name == *app) => {
+                return Err(format!("force `{}` on unknown appendage `{app}`", l.name));
+            }
+            LoadKind::Force { on: None, .. } | LoadKind::Torque { at: Some(_), .. } => {
+                return Err(format!("load `{}` has a planar station", l.name));
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// Every diagnostic is inside the file and rendered as `m.body:line:col: error: ..`.
@@ -354,6 +512,21 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(config(2_000, 0x5_9ace))]
+    /// The spatial body, mutated with the same edits and spatial names and items.
+    #[test]
+    fn mutated_spatial_body_fails_cleanly(edits in prop::collection::vec(spatial_mutation(), 1..=4)) {
+        let mut src = CRAFT.to_string();
+        for m in &edits {
+            src = apply(&src, m);
+        }
+        if let Err(why) = bounded(src.clone()) {
+            prop_assert!(false, "{why}\nsource:\n{src}");
+        }
+    }
+}
+
 /// The seeds themselves pass, and the mutations do what they say on a small input.
 #[test]
 fn seeds_are_valid_and_mutations_edit() {
@@ -361,6 +534,15 @@ fn seeds_are_valid_and_mutations_edit() {
         assert_eq!(check(src), Ok(()));
         dsl::parse_body(Path::new("m.body"), src).expect("a valid seed");
     }
+    assert_eq!(check(CRAFT), Ok(()));
+    match dsl::parse_declared(Path::new("m.body"), CRAFT) {
+        Ok(Declared::Spatial(s)) => assert_eq!(s.appendages.len(), 2),
+        other => panic!("the spatial seed: {other:?}"),
+    }
+    assert_eq!(
+        apply("field v: axial", &Mutation::SpatialName(2, 8)),
+        "field v: torsion"
+    );
     let s = "param a = 2.0;";
     assert_eq!(tokens(s), ["param", " ", "a", " ", "=", " ", "2.0", ";"]);
     assert_eq!(apply(s, &Mutation::Number(0, 5)), "param a = 1e308;");

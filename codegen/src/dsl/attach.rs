@@ -228,7 +228,7 @@ pub(super) fn parse_hub_args(
     while !c.is_empty() {
         let key = expect_ident(
             c,
-            &if spatial {
+            if spatial {
                 "expected `mass = ..`, `center = [..]` or `inertia = [[..], [..], [..]]`"
             } else {
                 "expected `mass = ..` or `inertia = ..`"

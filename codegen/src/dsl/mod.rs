@@ -1,8 +1,10 @@
 //! The `.body` language: Rust tokens (so `//` comments, literals and spans come from
-//! proc-macro2), parsed with `syn` into a [`BodySpec`].
+//! proc-macro2), parsed with `syn` into a [`Declared`] body: a planar [`BodySpec`]
+//! ([`parse_body`] reads only these) or a [`crate::spec::SpatialBodySpec`]
+//! ([`parse_declared`] reads both).
 //!
 //! Grammar (items in any order inside the braces; `//` and `/* */` comments are dropped by the
-//! tokenizer, `///` and `//!` doc comments are accepted and ignored):
+//! tokenizer, `///` and `//!` doc comments are accepted and ignored). A planar body:
 //!
 //! ```text
 //! file    := "//!"* "///"* "body" IDENT "{" ("///"* item)* "}"
@@ -33,11 +35,53 @@
 //! NUMBER  := integer or float literal without suffix, finite as f64
 //! ```
 //!
-//! Required: motion, origin, line, mass_per_length, at least one field, strain_energy; the
-//! `IDENT` after `at` must be the line coordinate. Names: a parameter sees earlier parameters;
-//! line bounds, the origin, the hub, point masses and load stations see all parameters;
-//! mass_per_length also the line coordinate; strain_energy also the fields (bare `w` is the
-//! field's value).
+//! A spatial body (`motion: spatial;`) has a hub and appendages instead of one line:
+//!
+//! ```text
+//! item    := "motion" ":" "spatial" ";"
+//!          | "origin" ":" "at" "(" vec3 ")" ";"                 (optional; default [0, 0, 0])
+//!          | "param" IDENT "=" expr ";"
+//!          | "hub" "(" shubarg ("," shubarg)* ","? ")" ";"     (optional; all three, once each)
+//!          | "appendage" IDENT "{" ("///"* appitem)* "}"       (one or more, names unique)
+//!          | "load" IDENT ":" "torque" "(" ("x" | "y" | "z") ")" ";"
+//!          | "load" IDENT ":" "force" "(" SDIR ")" "at" IDENT "(" IDENT "=" expr ")" ";"
+//!          | "load" IDENT ":" "gravity" "(" ("inertial_x" | "inertial_y" | "inertial_z") ")" ";"
+//!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//! shubarg := "mass" "=" expr | "center" "=" vec3 | "inertia" "=" "[" vec3 "," vec3 "," vec3 "]"
+//! appitem := "root" "=" vec3 ";"
+//!          | "direction" "=" "-"? ("x" | "y" | "z") ";"
+//!          | "line" IDENT "in" expr ".." expr ";"
+//!          | "mass_per_length" "=" expr ";"
+//!          | "polar_mass_moment" "=" expr ";"                  (optional; needed by torsion)
+//!          | "field" IDENT ":" ("transverse" "(" ("x" | "y" | "z") ")" | "torsion" | "axial")
+//!            "=" (family | "clamped_free_rod" "(" "modes" "=" INT ")") ";"
+//!          | "strain_energy" "=" expr ";"
+//! vec3    := "[" expr "," expr "," expr ","? "]"
+//! SDIR    := DIR | "body_z" | "inertial_z"
+//! ```
+//!
+//! Required in a planar body: motion, origin, line, mass_per_length, at least one field,
+//! strain_energy; the `IDENT` after `at` must be the line coordinate. Names: a parameter sees
+//! earlier parameters; line bounds, the origin, the hub, point masses and load stations see all
+//! parameters; mass_per_length also the line coordinate; strain_energy also the fields (bare
+//! `w` is the field's value).
+//!
+//! In a spatial body every appendage requires root, direction, line, mass_per_length, at least
+//! one field and strain_energy. A transverse field's axis is across the line (not its
+//! `direction`), torsion and axial fields act along it (their [`crate::spec::FieldSpec`]
+//! direction is the line's axis); `clamped_free_rod` is for torsion and axial fields only (its
+//! functions have a nonzero root slope: no clamped bending); a torsion field needs
+//! `polar_mass_moment`; one field per kind and direction in an appendage. Field names are
+//! unique across the body, appendage names too. Names: an appendage's mass_per_length and
+//! polar_mass_moment see the parameters and its line coordinate, its strain_energy also its own
+//! fields; roots, bounds, the origin, the hub and force stations see the parameters. In
+//! `force(..) at APP(s = e)`, `APP` is a declared appendage and `s` its line coordinate.
+//! Torques are couples on the body frame (no station). The items of a planar body that have no
+//! place here (a top-level line, mass_per_length, field or strain_energy, point masses,
+//! stiffening, a scalar hub inertia, `mass_center` or a station origin) are refused where they
+//! are, and so are the spatial items in a planar body (appendages, gravity, z directions,
+//! a hub's centre or tensor, a point origin, an appendage station); torques about x or y in
+//! a planar body are left to `body::integrate`, which refuses them.
 //!
 //! `mass tip: point(mass = 0.5) at x = L;` adds a point mass on the line at that station
 //! (several allowed, names unique). It has no rotary inertia (`inertia` is refused): one at a
@@ -51,10 +95,13 @@
 //! stiffens bending in the full and the first-order equations.
 //!
 //! Physical sense (positive lengths and masses, stations on the line, a positive definite
-//! stiffness) is checked by `body::integrate`, which evaluates the expressions.
+//! stiffness, a symmetric positive inertia tensor) is checked by the integrals, which evaluate
+//! the expressions.
 //!
-//! Syntax errors are recovered from at the next `;` or item keyword, and name checks run over
-//! everything that parsed, so one [`SourceError`] carries every problem in the file.
+//! Syntax errors are recovered from at the next `;` or item keyword (inside an appendage, at
+//! the next of its item keywords), and name checks run over everything that parsed, so one
+//! [`SourceError`] carries every problem in the file. Without a `motion` item a body with
+//! appendages is judged as spatial (and the item reported missing).
 
 mod attach;
 mod expr;

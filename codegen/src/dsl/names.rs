@@ -170,7 +170,9 @@ fn finish_planar(
         refuse(
             a.name_span,
             format!(
-                "appendage `{}` in a planar body: appendages are items of spatial bodies                  (`motion: spatial;`); a planar body declares its `line`, `field` and                  `strain_energy` at the top level",
+                "appendage `{}` in a planar body: appendages are items of spatial bodies \
+                 (`motion: spatial;`); a planar body declares its `line`, `field` and \
+                 `strain_energy` at the top level",
                 a.name
             ),
         );
@@ -178,7 +180,8 @@ fn finish_planar(
     if let Some((DraftOrigin::Point(_), span)) = &d.origin {
         refuse(
             *span,
-            "a planar body's origin is a station of its line, `origin: at(x = ..);`, or              `origin: mass_center;`; a point `at([x, y, z])` is for spatial bodies"
+            "a planar body's origin is a station of its line, `origin: at(x = ..);`, or \
+             `origin: mass_center;`; a point `at([x, y, z])` is for spatial bodies"
                 .into(),
         );
     }
@@ -186,14 +189,16 @@ fn finish_planar(
         if let Some((_, span)) = &h.center {
             refuse(
                 *span,
-                "a planar hub has no `center`: it sits at the origin's station; remove it, as                  in `hub(mass = 5.0, inertia = 0.2)`"
+                "a planar hub has no `center`: it sits at the origin's station; remove it, as \
+                 in `hub(mass = 5.0, inertia = 0.2)`"
                     .into(),
             );
         }
         if let (HubInertia::Tensor(_), span) = &h.inertia {
             refuse(
                 *span,
-                "a planar hub's inertia is one number, about z, as in `hub(mass = 5.0,                  inertia = 0.2)`; a 3×3 tensor is for spatial bodies"
+                "a planar hub's inertia is one number, about z, as in `hub(mass = 5.0, \
+                 inertia = 0.2)`; a 3×3 tensor is for spatial bodies"
                     .into(),
             );
         }
@@ -203,7 +208,8 @@ fn finish_planar(
             LoadKind::Gravity { .. } => refuse(
                 l.spec.span,
                 format!(
-                    "gravity (load `{}`) is a load of spatial bodies (`motion: spatial;`); a                      planar body has none",
+                    "gravity (load `{}`) is a load of spatial bodies (`motion: spatial;`); a \
+                     planar body has none",
                     l.spec.name
                 ),
             ),
@@ -213,7 +219,8 @@ fn finish_planar(
             } => refuse(
                 *span,
                 format!(
-                    "a planar body's force acts at a station of its line, as in `at x = ..`;                      `at {app}(..)` names an appendage, which only spatial bodies have"
+                    "a planar body's force acts at a station of its line, as in `at x = ..`; \
+                     `at {app}(..)` names an appendage, which only spatial bodies have"
                 ),
             ),
             LoadKind::Force { dir, .. } if matches!(dir, ForceDir::BodyZ | ForceDir::InertialZ) => {
@@ -225,7 +232,8 @@ fn finish_planar(
                 refuse(
                     l.dir_span.unwrap_or(l.spec.span),
                     format!(
-                        "expected a direction ({}), found `{word}`; a planar body takes forces                          in its plane, z directions are for spatial bodies",
+                        "expected a direction ({}), found `{word}`; a planar body takes forces \
+                         in its plane, z directions are for spatial bodies",
                         list(FORCE_DIRS)
                     ),
                 )

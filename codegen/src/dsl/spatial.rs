@@ -85,6 +85,15 @@ pub(super) fn finish_spatial(
             );
         }
     }
+    if d.motion.is_none() && !d.attempted.contains("motion") {
+        refuse(
+            close,
+            format!(
+                "body `{name}` is missing `motion: spatial;` (it has appendages); add it \
+                 inside its braces"
+            ),
+        );
+    }
     if d.appendages.is_empty() && !d.attempted.contains("appendage") {
         refuse(
             close,
@@ -160,6 +169,13 @@ pub(super) fn finish_spatial(
         }
     }
 
+    // Names and line coordinates of every appendage that parsed, complete or not (a force on
+    // an incomplete one is not also "unknown").
+    let declared: Vec<(String, Option<String>)> = d
+        .appendages
+        .iter()
+        .map(|a| (a.name.clone(), a.line.as_ref().map(|l| l.var.clone())))
+        .collect();
     let mut appendages = Vec::new();
     let mut complete = true;
     for a in std::mem::take(&mut d.appendages) {
@@ -179,7 +195,7 @@ pub(super) fn finish_spatial(
             }),
             LoadKind::Torque { at: None, .. } | LoadKind::Gravity { .. } => {}
             LoadKind::Force { at, on, .. } => {
-                let names: Vec<&str> = appendages.iter().map(|a| a.name.as_str()).collect();
+                let names: Vec<&str> = declared.iter().map(|a| a.0.as_str()).collect();
                 let Some((app, app_span)) = on else {
                     let span = l.var.as_ref().map_or(l.spec.span, |v| v.1);
                     out.push(Diagnostic {
@@ -196,7 +212,7 @@ pub(super) fn finish_spatial(
                     });
                     continue;
                 };
-                let Some(target) = appendages.iter().find(|a| a.name == *app) else {
+                let Some((_, target_var)) = declared.iter().find(|a| a.0 == *app) else {
                     out.push(Diagnostic {
                         span: *app_span,
                         message: format!(
@@ -211,16 +227,15 @@ pub(super) fn finish_spatial(
                     });
                     continue;
                 };
-                if let Some((v, span)) = &l.var
-                    && *v != target.line.var
+                if let (Some((v, span)), Some(lv)) = (&l.var, target_var)
+                    && v != lv
                 {
                     out.push(Diagnostic {
                         span: *span,
                         message: format!(
                             "expected `{lv}`, the line coordinate of appendage `{app}`, found \
                              `{v}`; a station is a value of that coordinate, as in \
-                             `at {app}({lv} = ..)`",
-                            lv = target.line.var
+                             `at {app}({lv} = ..)`"
                         ),
                     });
                 }

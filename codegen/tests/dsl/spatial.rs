@@ -264,3 +264,95 @@ fn optional_items_and_the_planar_reader() {
         Declared::Spatial(_) => panic!("a planar body read as spatial"),
     }
 }
+
+/// The errors of a source, as (line, column, message).
+fn errors(src: &str) -> Vec<(usize, usize, String)> {
+    let e = parse_declared(Path::new("c.body"), src).expect_err("refused");
+    e.diagnostics
+        .iter()
+        .map(|d| (d.span.line, d.span.column, d.message.clone()))
+        .collect()
+}
+
+/// A body whose `motion` item is missing is judged by what it declares: with appendages as
+/// spatial, and the item is reported missing, once.
+#[test]
+fn missing_motion_with_appendages() {
+    let src = CRAFT.replacen("    motion: spatial;\n", "", 1);
+    let e = errors(&src);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert_eq!((e[0].0, e[0].1), (34, 1));
+    assert!(e[0].2.contains("is missing `motion: spatial;`"), "{e:?}");
+}
+
+/// An appendage along y bends along x and z; a transverse field along y is refused there, and
+/// the planar reader reports a broken spatial file's own errors, not the motion.
+#[test]
+fn axes_follow_the_direction() {
+    let src = CRAFT
+        .replacen("direction = x;", "direction = -y;", 1)
+        .replacen("field v: transverse(y)", "field v: transverse(x)", 1);
+    let s = spatial(&src);
+    let r = &s.appendages[0];
+    assert_eq!(r.direction, (Axis::Y, -1.0));
+    let dirs: Vec<Axis> = r.fields.iter().map(|f| f.direction).collect();
+    assert_eq!(dirs, [Axis::X, Axis::Z, Axis::Y, Axis::Y]);
+
+    let bad = CRAFT.replacen("direction = x;", "direction = z;", 1);
+    let e = errors(&bad);
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert_eq!((e[0].0, e[0].1), (16, 28));
+    assert!(
+        e[0].2.contains("the transverse field `w` is along z"),
+        "{e:?}"
+    );
+    assert!(
+        e[0].2.contains("write `transverse(x)` or `transverse(y)`"),
+        "{e:?}"
+    );
+    let p = parse_body(Path::new("c.body"), &bad).unwrap_err();
+    assert_eq!(p.diagnostics.len(), 1);
+    assert!(p.diagnostics[0].message.contains("is along z"), "{p}");
+}
+
+/// Messages about an unknown word list what a spatial body takes once `motion: spatial;` has
+/// been read, and keep the planar lists otherwise.
+#[test]
+fn spatial_lists_in_messages() {
+    let e = errors(&CRAFT.replacen("    param L", "    lnie s in 0.0 .. 1.0;\n    param L", 1));
+    assert!(
+        e[0].2.ends_with(
+            "expected one of `motion`, `origin`, `param`, `hub`, `appendage`, `load`, `variants`"
+        ),
+        "{e:?}"
+    );
+    let e = errors(&CRAFT.replacen("force(body_z)", "force(body_w)", 1));
+    assert_eq!(e.len(), 1, "{e:?}");
+    assert!(
+        e[0].2.contains(
+            "(`body_x`, `body_y`, `body_z`, `inertial_x`, `inertial_y`, `inertial_z`), found \
+             `body_w` (did you mean `body_x`?)"
+        ),
+        "{e:?}"
+    );
+    // Inside an appendage: its own items, and a torsion field's families include the rod's.
+    let e = errors(&CRAFT.replacen("torsion = clamped_free_rod", "torsion = clamped_free_rd", 1));
+    assert!(
+        e[0].2.contains(
+            "unknown family `clamped_free_rd` (did you mean `clamped_free_rod`?); expected one \
+             of `free_free_beam`, `clamped_free_beam`, `polynomial`, `clamped_free_rod`"
+        ),
+        "{e:?}"
+    );
+    let e = errors(&CRAFT.replacen("field u: axial", "field u: axial(x)", 1));
+    assert!(e[0].2.starts_with("`axial` takes no axis"), "{e:?}");
+    // A torsion field at the top of a planar body.
+    let planar = super::T.replace("field w: transverse(y)", "field w: torsion");
+    let e = errors(&planar);
+    assert_eq!((e[0].0, e[0].1), (8, 14));
+    assert!(
+        e[0].2
+            .starts_with("a `torsion` field belongs to an appendage"),
+        "{e:?}"
+    );
+}
