@@ -359,6 +359,7 @@ impl SpatialBodySpec {
 
 /// A parsed `.body` file of either motion kind.
 #[derive(Clone, Debug, PartialEq)]
+#[allow(clippy::large_enum_variant)] // one per file, moved once
 pub enum Declared {
     Planar(BodySpec),
     Spatial(SpatialBodySpec),

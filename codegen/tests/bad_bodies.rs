@@ -31,7 +31,7 @@ fn refusal(rel: &Path) -> Option<String> {
     // bodies are judged by the parser only here (every one in the corpus is a parse error).
     let err = match dsl::parse_declared(rel, &src) {
         Err(e) => e,
-        Ok(Declared::Spatial(_)) => return None,
+        Ok(Declared::Spatial(spec)) => body::integrate_spatial(&spec, &src).err()?,
         Ok(Declared::Planar(spec)) => match body::integrate(&spec, &src) {
             Err(e) => e,
             Ok(_) => spec

@@ -336,7 +336,14 @@ fn check(src: &str) -> Result<(), String> {
     let path = Path::new("m.body");
     let spec = match dsl::parse_declared(path, src) {
         Ok(Declared::Planar(spec)) => spec,
-        Ok(Declared::Spatial(spec)) => return spatial_shape(&spec),
+        Ok(Declared::Spatial(spec)) => {
+            spatial_shape(&spec)?;
+            return match body::integrate_spatial(&spec, src) {
+                Ok(b) if b.m > 0.0 && b.m.is_finite() => Ok(()),
+                Ok(b) => Err(format!("accepted a spatial body of mass {}", b.m)),
+                Err(e) => located(&e, src),
+            };
+        }
         Err(e) => return located(&e, src),
     };
     // The body, then each variant it declares (as the builder will).

@@ -60,9 +60,24 @@ fn appendage(nm: &str, sign: f64, modes: usize) -> Appendage {
         mass_per_length: num(3.0),
         polar_mass_moment: Some(num(0.4)),
         fields: vec![
-            field(&v, FieldKind::Transverse, Axis::Y, Family::ClampedFreeBeam { modes }),
-            field(&w, FieldKind::Transverse, Axis::Z, Family::ClampedFreeBeam { modes }),
-            field(&t, FieldKind::Torsion, Axis::X, Family::ClampedFreeRod { modes: 1 }),
+            field(
+                &v,
+                FieldKind::Transverse,
+                Axis::Y,
+                Family::ClampedFreeBeam { modes },
+            ),
+            field(
+                &w,
+                FieldKind::Transverse,
+                Axis::Z,
+                Family::ClampedFreeBeam { modes },
+            ),
+            field(
+                &t,
+                FieldKind::Torsion,
+                Axis::X,
+                Family::ClampedFreeRod { modes: 1 },
+            ),
         ],
         strain_energy: se,
         span: SrcSpan::default(),
@@ -88,7 +103,10 @@ pub fn spacecraft(modes: usize) -> SpatialBodySpec {
             ],
             span: SrcSpan::default(),
         }),
-        appendages: vec![appendage("right", 1.0, modes), appendage("left", -1.0, modes)],
+        appendages: vec![
+            appendage("right", 1.0, modes),
+            appendage("left", -1.0, modes),
+        ],
         loads: vec![LoadSpec {
             name: "slew".into(),
             kind: LoadKind::Torque {
@@ -139,6 +157,11 @@ fn spacecraft_emits() {
     let t0 = Instant::now();
     let m = quasiflex_codegen::generate::emit_spatial(&model, &body, &["// test".into()], &naming)
         .unwrap();
-    eprintln!("emitted {} bytes in {:?}, ops {:?}", m.code.len(), t0.elapsed(), m.total);
+    eprintln!(
+        "emitted {} bytes in {:?}, ops {:?}",
+        m.code.len(),
+        t0.elapsed(),
+        m.total
+    );
     std::fs::write("/tmp/spacecraft_gen.rs", &m.code).unwrap();
 }

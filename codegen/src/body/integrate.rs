@@ -321,7 +321,10 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
             }
             LoadKind::Force { at, dir, .. } => {
                 if matches!(dir, ForceDir::BodyZ | ForceDir::InertialZ) {
-                    d.push(l.span, "a planar body takes forces in its plane (x, y) only");
+                    d.push(
+                        l.span,
+                        "a planar body takes forces in its plane (x, y) only",
+                    );
                 }
                 stations.push(station(&mut d, at));
             }
@@ -425,12 +428,14 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
                 },
                 // Unreachable: a force without a station, or gravity, was reported and
                 // returned above.
-                (LoadKind::Force { dir, .. } | LoadKind::Gravity { dir }, _) => LoadPointKind::Force {
-                    dir: *dir,
-                    x: f64::NAN,
-                    phi: Vec::new(),
-                    dphi: Vec::new(),
-                },
+                (LoadKind::Force { dir, .. } | LoadKind::Gravity { dir }, _) => {
+                    LoadPointKind::Force {
+                        dir: *dir,
+                        x: f64::NAN,
+                        phi: Vec::new(),
+                        dphi: Vec::new(),
+                    }
+                }
             };
             LoadPoint {
                 name: l.name.clone(),

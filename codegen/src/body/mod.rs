@@ -18,11 +18,11 @@ use crate::modes::ModeSet;
 use crate::spec::{Axis, Family, ForceDir};
 pub use foreshorten::Foreshortening;
 pub use integrate::{integrate, integrate_variant};
-pub use spatial::{
-    AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad, SpatialLoadKind,
-    SpatialPoint, integrate_spatial,
-};
 pub(crate) use linalg::cholesky;
+pub use spatial::{
+    AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad,
+    SpatialLoadKind, SpatialPoint, integrate_spatial,
+};
 
 /// Largest number of modes accepted per field (the parser's limit too, from `spec`): it also
 /// bounds the quadrature work (≈ 2100 points × n² for K) on absurd input.

@@ -146,6 +146,9 @@ pub struct SpatialIntegrals {
     pub m_qq: Vec<Vec<f64>>,
 }
 
+/// Largest distance of any part from the body frame's origin, m.
+const MAX_EXTENT: f64 = 1e6;
+
 fn axis_vec(axis: Axis) -> [f64; 3] {
     match axis {
         Axis::X => [1.0, 0.0, 0.0],
@@ -204,7 +207,7 @@ impl SpatialIntegrals {
                 _ => return Err(format!("a hub moment of degree {deg} is not tabulated")),
             };
             value += f;
-            scale += f.abs() + h.mass * dot3(&h.center, &h.center);
+            scale += f.abs();
         }
         Ok(with_zero(value, scale))
     }
@@ -429,6 +432,24 @@ pub fn integrate_spatial(
             appendages.push(info);
         }
     }
+    // Positions far beyond any structure overflow the second moments: refuse them where
+    // the frame's origin or the parts are declared.
+    let too_far = |p: &[f64; 3]| p.iter().any(|v| !(v.abs() <= MAX_EXTENT));
+    let far = points.iter().any(|p: &SpatialPoint| too_far(&p.s0))
+        || hub.as_ref().is_some_and(|h| too_far(&h.center));
+    if far {
+        let at = spec
+            .origin
+            .as_ref()
+            .map_or(spec.name_span, |o| o[0].span());
+        d.push(
+            at,
+            format!(
+                "the body extends beyond {} m from its frame's origin; declare positions in                  metres, with the origin on or near the body",
+                shown(MAX_EXTENT)
+            ),
+        );
+    }
     d.check()?;
 
     // Every point knows every coordinate (zeros off its appendage).
@@ -605,17 +626,17 @@ fn appendage(
         return None;
     }
     if ap.fields.is_empty() {
-        d.push(ap.span, format!("appendage `{}` declares no field", ap.name));
+        d.push(
+            ap.span,
+            format!("appendage `{}` declares no field", ap.name),
+        );
         return None;
     }
     let mut order = 8;
     let mut panels = 8;
     for f in &ap.fields {
         if f.family.modes() == 0 || f.family.modes() > MAX_MODES {
-            d.push(
-                f.span,
-                format!("a field takes 1 to {MAX_MODES} modes"),
-            );
+            d.push(f.span, format!("a field takes 1 to {MAX_MODES} modes"));
             return None;
         }
         if f.kind == FieldKind::Transverse && axis_vec(f.direction) == axis.map(f64::abs) {
@@ -657,7 +678,10 @@ fn appendage(
             if let Some(e) = &ap.polar_mass_moment {
                 d.push(
                     e.span(),
-                    format!("the polar mass moment must not be negative (it is {})", shown(j)),
+                    format!(
+                        "the polar mass moment must not be negative (it is {})",
+                        shown(j)
+                    ),
                 );
             }
             return None;

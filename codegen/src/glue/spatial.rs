@@ -5,8 +5,8 @@
 
 use super::{Naming, STATIONS, lit, min_frequency};
 use crate::body::SpatialIntegrals;
-use crate::spec::FieldKind;
 use crate::emit::{EmitError, RustModule, float_lits};
+use crate::spec::FieldKind;
 use quote::{format_ident, quote};
 
 /// Deflection tables of a spatial body: for each appendage and each body axis along which

@@ -48,16 +48,16 @@ impl<'b> Consts<'b> {
     /// `∫ X^e0 Y^e1 Z^e2 Π φ_modes dm` of a spatial body as a named constant: `M_TOTAL`,
     /// `S_O[c]`, `SS_O[i][j]` (`∫ s_i s_j dm`, hub included), `PHI_BAR[k]`, `PHI_S[c][k]`
     /// (`∫ s_c φ_k dm`), `M_PP[k][l]`, and `MOMENT_X.Y.Z.` beyond.
-    pub(super) fn moment3(&mut self, a: &mut Arena, e: [u32; 3], modes: &[usize]) -> Result<Id, String> {
+    pub(super) fn moment3(
+        &mut self,
+        a: &mut Arena,
+        e: [u32; 3],
+        modes: &[usize],
+    ) -> Result<Id, String> {
         let v = self.spatial().moment(e, modes)?;
         let mut ms = modes.to_vec();
         ms.sort_unstable();
-        let mut axes = Vec::new();
-        for c in 0..3 {
-            for _ in 0..e[c] {
-                axes.push(c);
-            }
-        }
+        let axes = axes_of(e);
         Ok(match (axes.as_slice(), ms.as_slice()) {
             ([], []) => self.get(a, "M_TOTAL", &[], v),
             ([c], []) => self.get(a, "S_O", &[*c], v),
@@ -74,16 +74,16 @@ impl<'b> Consts<'b> {
 
     /// `∫ D^e Π ψ_modes dJ_p` (rotary inertia of the sections about their axes `D`):
     /// `JP_DD[i][j]`, `JP_DPSI[c][k]`, `JP_PSI[k][l]`.
-    pub(super) fn rot_moment3(&mut self, a: &mut Arena, e: [u32; 3], modes: &[usize]) -> Result<Id, String> {
+    pub(super) fn rot_moment3(
+        &mut self,
+        a: &mut Arena,
+        e: [u32; 3],
+        modes: &[usize],
+    ) -> Result<Id, String> {
         let v = self.spatial().rot_moment(e, modes);
         let mut ms = modes.to_vec();
         ms.sort_unstable();
-        let mut axes = Vec::new();
-        for c in 0..3 {
-            for _ in 0..e[c] {
-                axes.push(c);
-            }
-        }
+        let axes = axes_of(e);
         match (axes.as_slice(), ms.as_slice()) {
             ([i, j], []) => Ok(self.get(a, "JP_DD", &[*i, *j], v)),
             ([c], [k]) => Ok(self.get(a, "JP_DPSI", &[*c, *k], v)),
@@ -156,6 +156,14 @@ impl Consts<'_> {
         let (v, _) = self.planar().fore_moment(fore, k, i, j);
         self.get(a, &format!("FORE_X{k}"), &[i, j], v)
     }
+}
+
+/// The axis index of each factor of `X^e0 Y^e1 Z^e2` (`[2, 0, 1]` → `[0, 0, 2]`).
+fn axes_of(e: [u32; 3]) -> Vec<usize> {
+    e.iter()
+        .enumerate()
+        .flat_map(|(c, &k)| std::iter::repeat_n(c, k as usize))
+        .collect()
 }
 
 /// The material-point symbols of the integrand: station `X`, mode values `φ_i` and, for a body

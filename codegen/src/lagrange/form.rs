@@ -220,8 +220,7 @@ fn spatial_first_kinematics(a: &mut Arena, z: &StateSyms, f: &StateSyms) -> Vec<
     let x1: Vec<Id> = f.x.iter().map(|&v| a.sym(v)).collect();
     let (v1, w1) = RigidMotion::Spatial.velocities(a, &x1[..6]);
     let pi1 = [y1[3], y1[4], y1[5]];
-    let mut out =
-        super::rigid::spatial_first_kinematics(a, &c0, &v0, &w0, &pi1, &v1, &w1).to_vec();
+    let mut out = super::rigid::spatial_first_kinematics(a, &c0, &v0, &w0, &pi1, &v1, &w1).to_vec();
     out.extend_from_slice(&x1[6..]);
     out
 }

@@ -32,8 +32,8 @@ mod spatial;
 mod vector;
 
 pub use derive::{derive_planar, derive_spatial};
-pub use rigid::RigidMotion;
 pub use jacobian::FullJacobian;
+pub use rigid::RigidMotion;
 
 use crate::expr::{Arena, Id, Sym};
 

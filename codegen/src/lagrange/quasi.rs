@@ -185,7 +185,15 @@ pub(super) fn quasi_form(
         x: qx.clone(),
         xd: qxd.clone(),
     };
-    let quasi_rows = hamel_rows(a, RigidMotion::Planar, &syms_all, n, t_quasi, potential, &gen_quasi);
+    let quasi_rows = hamel_rows(
+        a,
+        RigidMotion::Planar,
+        &syms_all,
+        n,
+        t_quasi,
+        potential,
+        &gen_quasi,
+    );
     let quasi_kin = {
         let cv = a.mul2(c_th, vx);
         let sv = a.mul2(s_th, vy);

@@ -23,7 +23,13 @@ pub enum RigidMotion {
 
 impl RigidMotion {
     /// Names of the rigid coordinates, quasi-velocities and their rates.
-    pub fn names(self) -> (&'static [&'static str], &'static [&'static str], &'static [&'static str]) {
+    pub fn names(
+        self,
+    ) -> (
+        &'static [&'static str],
+        &'static [&'static str],
+        &'static [&'static str],
+    ) {
         match self {
             RigidMotion::Planar => (
                 &["rx", "ry", "theta"],

@@ -21,6 +21,7 @@ fn load_off_the_line_is_reported_at_its_station() {
         kind: LoadKind::Force {
             dir: ForceDir::InertialY,
             at: bin(BinOp::Mul, num(3.0), name("len")).with_span(span_of("3.0 * L")),
+            on: None,
         },
         span: span_of("load push"),
     }];
@@ -121,6 +122,7 @@ fn independent_errors_are_reported_at_once() {
         kind: LoadKind::Force {
             dir: ForceDir::BodyY,
             at: bin(BinOp::Mul, num(3.0), name("len")).with_span(span_of("3.0 * L")),
+            on: None,
         },
         span: span_of("load push"),
     }];

@@ -179,6 +179,7 @@ fn hub_and_loads() {
             kind: LoadKind::Force {
                 dir: ForceDir::BodyY,
                 at: name("len"),
+                on: None,
             },
             span: sp(),
         },

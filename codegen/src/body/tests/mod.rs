@@ -73,6 +73,7 @@ fn beam(len: f64, rho_a: f64, ei: f64, family: Family, origin: Origin) -> BodySp
             direction: Axis::Y,
             family,
             span: sp(),
+            kind: Default::default(),
         }],
         strain_energy: bending(),
         hub: None,
