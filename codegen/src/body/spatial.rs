@@ -438,10 +438,7 @@ pub fn integrate_spatial(
     let far = points.iter().any(|p: &SpatialPoint| too_far(&p.s0))
         || hub.as_ref().is_some_and(|h| too_far(&h.center));
     if far {
-        let at = spec
-            .origin
-            .as_ref()
-            .map_or(spec.name_span, |o| o[0].span());
+        let at = spec.origin.as_ref().map_or(spec.name_span, |o| o[0].span());
         d.push(
             at,
             format!(
