@@ -66,6 +66,10 @@ pub fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
                     ForceDir::InertialY => ForceDirection::InertialY,
                     ForceDir::BodyX => ForceDirection::BodyX,
                     ForceDir::BodyY => ForceDirection::BodyY,
+                    // The planar integrals refuse forces out of the plane.
+                    ForceDir::BodyZ | ForceDir::InertialZ => {
+                        unreachable!("an out-of-plane force on a planar body")
+                    }
                 },
                 x: *x,
                 phi: phi.clone(),
