@@ -641,14 +641,14 @@ fn momentum_rates_equal_applied_resultants() {
     }
     let (mut wp, mut wh): (f64, f64) = (0.0, 0.0);
     let (mut sp, mut sh): (f64, f64) = (0.0, 0.0);
-    for k in 2..steps - 1 {
-        for a in 0..3 {
-            let pa: Vec<f64> = ps.iter().map(|p| p[a]).collect();
-            let ha: Vec<f64> = hs.iter().map(|p| p[a]).collect();
-            wp = wp.max((rate(&pa, k, h) - applied[k][0][a]).abs());
-            wh = wh.max((rate(&ha, k, h) - applied[k][1][a]).abs());
-            sp = sp.max(applied[k][0][a].abs());
-            sh = sh.max(applied[k][1][a].abs());
+    for a in 0..3 {
+        let pa: Vec<f64> = ps.iter().map(|p| p[a]).collect();
+        let ha: Vec<f64> = hs.iter().map(|p| p[a]).collect();
+        for (k, [f, mo]) in applied.iter().enumerate().take(steps - 1).skip(2) {
+            wp = wp.max((rate(&pa, k, h) - f[a]).abs());
+            wh = wh.max((rate(&ha, k, h) - mo[a]).abs());
+            sp = sp.max(f[a].abs());
+            sh = sh.max(mo[a].abs());
         }
     }
     eprintln!(
