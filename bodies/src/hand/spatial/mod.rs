@@ -175,6 +175,78 @@ fn quat(y: &[f64]) -> [f64; 4] {
     [y[3], y[4], y[5], y[6]]
 }
 
+/// Mass points of a line body from `root` along the unit body direction `dir`, one per
+/// station `(ξ, w)` (a quadrature node on `[0, L]` and its weight, e.g. what
+/// `quasiflex_codegen::quadrature::GaussLegendre::composite` returns): mass `rho_a(ξ) w`,
+/// `s0 = root + ξ dir`, displacements `modes(ξ)` (one vector per elastic coordinate).
+pub fn line_points(
+    root: V3,
+    dir: V3,
+    stations: &[(f64, f64)],
+    rho_a: impl Fn(f64) -> f64,
+    modes: impl Fn(f64) -> Vec<V3>,
+) -> Vec<MassPoint> {
+    stations
+        .iter()
+        .map(|&(xi, w)| MassPoint {
+            mass: rho_a(xi) * w,
+            s0: add(root, scale(xi, dir)),
+            modes: modes(xi),
+        })
+        .collect()
+}
+
+/// The sections' rotary inertia of the same line body: `jp = rho_ip(ξ) w` about `dir`,
+/// twist field `psi(ξ)` (one entry per elastic coordinate).
+pub fn line_sections(
+    dir: V3,
+    stations: &[(f64, f64)],
+    rho_ip: impl Fn(f64) -> f64,
+    psi: impl Fn(f64) -> Vec<f64>,
+) -> Vec<RotaryElement> {
+    stations
+        .iter()
+        .map(|&(xi, w)| RotaryElement {
+            jp: rho_ip(xi) * w,
+            axis: dir,
+            psi: psi(xi),
+        })
+        .collect()
+}
+
+/// Hamilton product `a ⊗ b`, scalar first (the product of `ė = ½ e ⊗ (0, ω)`).
+pub fn quat_mul(a: [f64; 4], b: [f64; 4]) -> [f64; 4] {
+    let (av, bv) = ([a[1], a[2], a[3]], [b[1], b[2], b[3]]);
+    let v = add(add(scale(a[0], bv), scale(b[0], av)), cross(av, bv));
+    [a[0] * b[0] - dot3(av, bv), v[0], v[1], v[2]]
+}
+
+/// The quaternion of `C(e) exp(π̃)`: `e ⊗ (cos(|π|/2), sin(|π|/2) π/|π|)`, the body-fixed
+/// small rotation of the first-order layout (`C = C0 exp(π̃1)`).
+pub fn compose_rotation(e: [f64; 4], pi: V3) -> [f64; 4] {
+    let th = dot3(pi, pi).sqrt();
+    // sin(θ/2)/θ, by its series where the quotient loses digits.
+    let k = if th < 1e-4 {
+        0.5 - th * th / 48.0
+    } else {
+        (0.5 * th).sin() / th
+    };
+    quat_mul(e, [(0.5 * th).cos(), k * pi[0], k * pi[1], k * pi[2]])
+}
+
+/// The full `y` of a zero-order `y0 = (R0, e0)` (7) perturbed by `ε y1`, `y1 = (R1, π1, q1)`
+/// (6 + n): `(R0 + ε R1, e0 ⊗ exp(ε π1), ε q1)`. For finite differences of the first order.
+pub fn perturbed_y(y0: &[f64], y1: &[f64], eps: f64) -> Vec<f64> {
+    assert!(
+        y0.len() == 7 && y1.len() >= 6,
+        "y0 = (R0, e0), y1 = (R1, π1, q1)"
+    );
+    let mut y: Vec<f64> = (0..3).map(|i| y0[i] + eps * y1[i]).collect();
+    y.extend(compose_rotation(quat(y0), scale(eps, v3(&y1[3..6]))));
+    y.extend(y1[6..].iter().map(|v| eps * v));
+    y
+}
+
 /// Generalised loads `[F; N; Q]` (body components, moment about `O`) at `y` for magnitudes
 /// `u`, by virtual work: a force `f` at `s` gives `F += f`, `N += s×f`, `Q_i += modes_i·f`.
 pub fn generalized_forces(body: &SpatialBody, y: &[f64], u: &[f64]) -> Vec<f64> {

@@ -1,6 +1,7 @@
 use super::*;
-use crate::hand::dalembert::{self, gauss_legendre, lumped_beam};
+use crate::hand::dalembert::{self, lumped_beam};
 use crate::hand::testutil::Rng;
+use quasiflex_codegen::quadrature::GaussLegendre;
 
 const PI: f64 = std::f64::consts::PI;
 
@@ -64,36 +65,35 @@ fn appendage_point(app: usize, xi: f64) -> V3 {
     }
 }
 
-/// A hub with products of inertia, two appendage rows of 5 Gauss points each, a rotary row
+/// A hub with products of inertia, two appendage rows of 6 Gauss points each (density
+/// varying along the span), a rotary row
 /// on each appendage (torsion mode 2 on +x), n = 3, and one load of every kind.
 fn test_body() -> SpatialBody {
-    let (xs, ws) = gauss_legendre(5);
-    let half = 0.5 * L;
+    // 2 panels of 3 Gauss points per appendage, the generator's composite rule.
+    let stations = GaussLegendre::new(3).composite(0.0, L, 2);
+    let dirs = [[1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]];
     let mut points = Vec::new();
     let mut rotary = Vec::new();
-    for app in 0..2 {
-        for (t, w) in xs.iter().zip(&ws) {
-            let xi = half * (t + 1.0);
-            points.push(MassPoint {
-                mass: 1.5 * w * half,
-                s0: appendage_point(app, xi),
-                modes: appendage_modes(app, xi),
-            });
-            let psi = if app == 0 {
-                vec![0.1 * xi / L, 0.0, (PI * xi / (2.0 * L)).sin()]
-            } else {
-                vec![0.0, 0.2 * xi / L, 0.0]
-            };
-            rotary.push(RotaryElement {
-                jp: 0.2 * w * half,
-                axis: if app == 0 {
-                    [1.0, 0.0, 0.0]
+    for (app, dir) in dirs.into_iter().enumerate() {
+        points.extend(line_points(
+            appendage_point(app, 0.0),
+            dir,
+            &stations,
+            |xi| 1.5 + 0.1 * xi,
+            |xi| appendage_modes(app, xi),
+        ));
+        rotary.extend(line_sections(
+            dir,
+            &stations,
+            |_| 0.2,
+            |xi| {
+                if app == 0 {
+                    vec![0.1 * xi / L, 0.0, (PI * xi / (2.0 * L)).sin()]
                 } else {
-                    [-1.0, 0.0, 0.0]
-                },
-                psi,
-            });
-        }
+                    vec![0.0, 0.2 * xi / L, 0.0]
+                }
+            },
+        ));
     }
     let tip = |app: usize| (appendage_point(app, L), appendage_modes(app, L));
     SpatialBody {
@@ -752,4 +752,82 @@ fn intermediate_axis_growth_is_the_linearised_eigenvalue() {
     let fitted = (logs[3] - logs[1]) / 10.0;
     eprintln!("fitted growth over t ∈ [10, 20] s: {fitted:.9}");
     assert!((fitted - lam).abs() < 1e-4 * lam, "{fitted}");
+}
+
+/// `line_points` integrates: mass `∫ρA`, first moment `∫ρA (root + ξ dir)` exactly for the
+/// linear density; `line_sections` carries `∫ρI_p`.
+#[test]
+fn line_helpers_integrate_the_span() {
+    let stations = GaussLegendre::new(3).composite(0.0, L, 2);
+    let (root, dir) = ([1.0, 0.5, -0.2], unit([0.6, 0.8, 0.0]));
+    let pts = line_points(root, dir, &stations, |xi| 1.5 + 0.1 * xi, |_| vec![]);
+    let m: f64 = pts.iter().map(|p| p.mass).sum();
+    let s = pts
+        .iter()
+        .fold([0.0; 3], |a, p| add(a, scale(p.mass, p.s0)));
+    let (m_exact, ximom) = (1.5 * L + 0.05 * L * L, 0.75 * L * L + 0.1 * L.powi(3) / 3.0);
+    let s_exact = add(scale(m_exact, root), scale(ximom, dir));
+    assert!((m - m_exact).abs() < 1e-14);
+    assert!(max_abs_diff(&s, &s_exact) < 1e-14);
+    let jp: f64 = line_sections(dir, &stations, |_| 0.2, |_| vec![])
+        .iter()
+        .map(|r| r.jp)
+        .sum();
+    assert!((jp - 0.2 * L).abs() < 1e-15);
+}
+
+/// `compose_rotation(e, π)` is `C(e) exp(π̃)` (Rodrigues), unit, and `perturbed_y` has
+/// `dC/dε = C0 π̃1`, `dR/dε = R1`, `q = ε q1`.
+#[test]
+fn body_fixed_small_rotation() {
+    let mut rng = Rng::new(29);
+    let mut worst: f64 = 0.0;
+    for mag in [1e-9, 1e-5, 0.3, 2.5] {
+        let e = random_quat(&mut rng);
+        let pi = scale(mag, unit(v3(&rng.vec(3))));
+        let th = dot3(pi, pi).sqrt();
+        let (a, b) = (th.sin() / th, (1.0 - th.cos()) / (th * th));
+        let c0 = dcm(e);
+        let rod = |v: V3| {
+            add(
+                add(v, scale(a, cross(pi, v))),
+                scale(b, cross(pi, cross(pi, v))),
+            )
+        };
+        let cp = dcm(compose_rotation(e, pi));
+        for col in 0..3 {
+            let mut ec = [0.0; 3];
+            ec[col] = 1.0;
+            let want = mat_vec(&c0, rod(ec));
+            for row in 0..3 {
+                worst = worst.max((cp[row][col] - want[row]).abs());
+            }
+        }
+        let q = compose_rotation(e, pi);
+        worst = worst.max((dot(&q, &q) - 1.0).abs());
+    }
+    assert!(worst < 1e-15, "{worst:e}");
+
+    let mut y0 = rng.vec(3);
+    y0.extend(random_quat(&mut rng));
+    let y1 = rng.vec(8);
+    let h = 1e-5;
+    let (yp, ym) = (perturbed_y(&y0, &y1, h), perturbed_y(&y0, &y1, -h));
+    let (cp, cm, c0) = (dcm(quat(&yp)), dcm(quat(&ym)), dcm(quat(&y0)));
+    let pi1 = v3(&y1[3..6]);
+    let mut d: f64 = 0.0;
+    for col in 0..3 {
+        let mut ec = [0.0; 3];
+        ec[col] = 1.0;
+        let want = mat_vec(&c0, cross(pi1, ec));
+        for row in 0..3 {
+            d = d.max(((cp[row][col] - cm[row][col]) / (2.0 * h) - want[row]).abs());
+        }
+    }
+    for i in 0..3 {
+        d = d.max(((yp[i] - ym[i]) / (2.0 * h) - y1[i]).abs());
+    }
+    assert_eq!(yp.len(), 9);
+    assert!(max_abs_diff(&yp[7..], &[h * y1[6], h * y1[7]]) < 1e-20);
+    assert!(d < 1e-9, "{d:e}");
 }
