@@ -397,3 +397,100 @@ fn free_flex_invariants_and_perturbation_order() {
     );
     assert!(sq1 > 1.8 && sq2 > 1.8 && sa1 > 1.8 && sa2 > 1.8);
 }
+
+/// Least-squares slope of `ln |v|` against `t` over `[t0, t1]`.
+fn growth(trace: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
+    let pts: Vec<(f64, f64)> = trace
+        .iter()
+        .filter(|(t, _)| *t >= t0 && *t <= t1)
+        .map(|(t, v)| (*t, v.abs().ln()))
+        .collect();
+    let n = pts.len() as f64;
+    let (st, sl) = pts.iter().fold((0.0, 0.0), |(a, b), (t, l)| (a + t, b + l));
+    let (mt, ml) = (st / n, sl / n);
+    let (num, den) = pts.iter().fold((0.0, 0.0), |(a, b), (t, l)| {
+        (a + (t - mt) * (l - ml), b + (t - mt) * (t - mt))
+    });
+    num / den
+}
+
+/// Spin about the intermediate axis (`scenes/tumble.toml`): the rigid composite's transverse
+/// rate grows at THEORY 6.3's `λ = ω √((I_y − I_x)(I_z − I_y)/(I_x I_z))` (fitted over the linear
+/// phase, within 1 %); the frozen-coefficient spectrum of the first-order system about the
+/// steady spin gives the flexible body's rate, which the full model's fitted growth matches
+/// within 1 %.
+#[test]
+fn tumble_grows_at_the_rigid_and_the_flexible_rates() {
+    use quasiflex_bodies::spacecraft as m;
+    use quasiflex_runtime::linalg::Factorization;
+    use quasiflex_runtime::model::{FirstOrderModel, OperatingPoint};
+    use quasiflex_runtime::spectral;
+    let sc = scene("tumble");
+    // The rigid composite about its mass centre (the hub's centre: the appendages balance),
+    // the sections' polar mass moment included (it turns with the frame about x).
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("spacecraft.body");
+    let src = std::fs::read_to_string(&path).unwrap();
+    let spec = match quasiflex_codegen::dsl::parse_declared(&path, &src).unwrap() {
+        quasiflex_codegen::spec::Declared::Spatial(s) => s,
+        _ => unreachable!(),
+    };
+    let ints = quasiflex_codegen::body::integrate_spatial(&spec, &src).unwrap();
+    assert!(ints.s_o.iter().all(|s| s.abs() < 1e-12));
+    let rot = |c: usize| {
+        let mut e = [0; 3];
+        e[c] = 2;
+        ints.rot_moment(e, &[])
+    };
+    // The sections' inertia is jp·D Dᵀ: it adds ∫D_c² dJ_p to the (c, c) entry.
+    let (ix, iy, iz) = (
+        ints.inertia_o[0][0] + rot(0),
+        ints.inertia_o[1][1] + rot(1),
+        ints.inertia_o[2][2] + rot(2),
+    );
+    assert!((ix - 304.8).abs() < 1e-9 && (iy - 934.0).abs() < 1e-9 && (iz - 1034.0).abs() < 1e-9);
+    let lambda = witness::intermediate_axis_growth(ix, iy, iz, 0.3);
+    let transverse = |trace: &Trace| -> Vec<(f64, f64)> {
+        trace
+            .iter()
+            .map(|(t, _, x)| (*t, x[3].hypot(x[5])))
+            .collect()
+    };
+    let (rigid, _) = scene_run(&sc, ModelKind::Rigid);
+    let fitted_rigid = growth(&transverse(&rigid), 20.0, 60.0);
+
+    // Frozen coefficients about the steady spin.
+    let y0 = SVector::<f64, 7>::from_column_slice(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
+    let x0 = SVector::<f64, 6>::from_column_slice(&[0.0, 0.0, 0.0, 0.0, 0.3, 0.0]);
+    let xd0 = SVector::<f64, 6>::zeros();
+    let u = [0.0; 2];
+    let at = OperatingPoint {
+        t: 0.0,
+        y0: &y0,
+        x0: &x0,
+        xdot0: &xd0,
+        u: &u,
+    };
+    let mut m0 = SMatrix::<f64, { 6 + m::N_MODES }, { 6 + m::N_MODES }>::zeros();
+    FirstOrderModel::mass_matrix(&m::Model, &mut m0);
+    let f = Factorization::symmetric(m0).unwrap();
+    let a = spectral::first_order_matrix(&m::Model, &f, &at).unwrap();
+    let all: Vec<usize> = (0..a.nrows()).collect();
+    let flexible = spectral::eigenvalues(&a, &all)
+        .unwrap()
+        .iter()
+        .map(|z| z.re)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let (full, _) = scene_run(&sc, ModelKind::Full);
+    let fitted_full = growth(&transverse(&full), 20.0, 60.0);
+    let (pert, outcome) = scene_run(&sc, ModelKind::Perturbation);
+    let fitted_pert = growth(&transverse(&pert), 20.0, 60.0);
+    eprintln!(
+        "tumble: rigid λ = {lambda:.6} (closed form), fitted {fitted_rigid:.6}; flexible rate \
+         (spectrum) {flexible:.6}, full fitted {fitted_full:.6}, perturbation fitted \
+         {fitted_pert:.6}; violations {:?}",
+        outcome.violations
+    );
+    assert!((fitted_rigid / lambda - 1.0).abs() < 0.01);
+    assert!((fitted_full / flexible - 1.0).abs() < 0.01);
+    assert!((fitted_pert / flexible - 1.0).abs() < 0.01);
+}
