@@ -3,7 +3,8 @@
 //! the runtime's drivers (what one integrator stage costs). A loaded, spinning, deflected
 //! state so that no term is trivially zero. `full_dense` is the same full model through the
 //! driver's generic path, `M(y)` assembled and factorised every call: what the full model costs
-//! where its mass matrix cannot be eliminated at build time.
+//! where its mass matrix cannot be eliminated at build time. `spacecraft/*` is the same pair for
+//! the spatial spacecraft (18 modes), where that is the full model's only path.
 
 use divan::{Bencher, black_box};
 use nalgebra::SMatrix;
@@ -110,6 +111,28 @@ macro_rules! pair {
 
 pair!(n04, PlanarBeam, 7);
 pair!(n16, PlanarBeamN16, 19);
+
+/// The spacecraft (18 elastic coordinates, issue 12): its full mass matrix varies with the
+/// deformation, so the full model assembles and factorises `M(y)` (24×24) every call, while the
+/// perturbation model's `M0` and `M̂0` are factored at build time.
+mod spacecraft {
+    use super::*;
+    use quasiflex_bodies::spacecraft::Spacecraft;
+
+    #[divan::bench]
+    fn full(b: Bencher) {
+        let ode = FullOde::<Spacecraft, LoadSet, 25, 24, 49>::new(Spacecraft, loads(), Some(2))
+            .unwrap();
+        bench_rhs(b, ode);
+    }
+
+    #[divan::bench]
+    fn perturbation(b: Bencher) {
+        type Pert = PerturbationOde<Spacecraft, Spacecraft, LoadSet, 7, 6, 24, 24, 61>;
+        let ode = Pert::new(Spacecraft, Spacecraft, loads(), Some(2)).unwrap();
+        bench_rhs(b, ode);
+    }
+}
 
 /// Exponential RK4 (the chart's cheapest scheme on the slew) on the 16-mode beam under a
 /// constant torque: at t_end = 0.01 s the Jacobian and block exponentials plus one step, at
