@@ -121,8 +121,8 @@ mod spacecraft {
 
     #[divan::bench]
     fn full(b: Bencher) {
-        let ode = FullOde::<Spacecraft, LoadSet, 25, 24, 49>::new(Spacecraft, loads(), Some(2))
-            .unwrap();
+        let ode =
+            FullOde::<Spacecraft, LoadSet, 25, 24, 49>::new(Spacecraft, loads(), Some(2)).unwrap();
         bench_rhs(b, ode);
     }
 

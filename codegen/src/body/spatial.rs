@@ -434,7 +434,7 @@ pub fn integrate_spatial(
     }
     // Positions far beyond any structure overflow the second moments: refuse them where
     // the frame's origin or the parts are declared.
-    let too_far = |p: &[f64; 3]| p.iter().any(|v| !(v.abs() <= MAX_EXTENT));
+    let too_far = |p: &[f64; 3]| p.iter().any(|v| v.is_nan() || v.abs() > MAX_EXTENT);
     let far = points.iter().any(|p: &SpatialPoint| too_far(&p.s0))
         || hub.as_ref().is_some_and(|h| too_far(&h.center));
     if far {
