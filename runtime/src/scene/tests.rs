@@ -183,3 +183,179 @@ fn typos_are_one_edit_away() {
     assert_eq!(num(-1e-13), "-1e-13");
     assert_eq!(num(0.005), "0.005");
 }
+
+const SPATIAL: &str = r#"
+body = "spatial_hub"
+duration = 10.0
+output_interval = 0.01
+model = "full"
+[integrator]
+method = "dopri5"
+rtol = 1e-9
+atol = 1e-12
+[initial]
+r = [1.0, 2.0, 3.0]
+v = [0.1, 0.0, 0.0]
+omega = [0.01, 0.3, 0.02]
+attitude = { axis = [0.0, 0.0, 2.0], angle = 0.5 }
+q = [0.001, 0.0, 0.0, 0.0]
+"#;
+
+/// A body of either kind with four modes and [`LOADS`], for the motion checks (no spatial
+/// body is generated yet).
+fn fake_body(motion: crate::MotionKind) -> crate::BodyInfo {
+    let spatial = motion == crate::MotionKind::Spatial;
+    crate::BodyInfo {
+        name: "fake",
+        base: "fake",
+        declared: "Fake",
+        source: "fake.body",
+        motion,
+        n_modes: 4,
+        rigid_coordinates: if spatial { 7 } else { 3 },
+        rigid_velocities: if spatial { 6 } else { 3 },
+        coordinates: &[],
+        velocities: &[],
+        loads: LOADS,
+        length: 1.0,
+        stations: &[],
+        mode_shapes: &[],
+        tip_modes: &[],
+        mode_slopes: &[],
+        first_frequency: 1.0,
+        stiffening: false,
+    }
+}
+
+#[test]
+fn spatial_block_parses_and_maps_to_the_spatial_layout() {
+    use crate::MotionKind::{Planar, Spatial};
+    let s = Scene::from_toml_str(SPATIAL, "s.toml").unwrap();
+    s.validate_body("s.toml", &fake_body(Spatial)).unwrap();
+    let i = &s.initial;
+    assert!(i.is_spatial());
+    assert_eq!(i.omega_body.as_deref(), Some(&[0.01, 0.3, 0.02][..]));
+    let (y, x) = spatial_initial(i, 4, &s.initial_q(4), &s.initial_p(4));
+    let (c, sn) = (0.25f64.cos(), 0.25f64.sin());
+    assert_eq!(
+        y,
+        vec![1.0, 2.0, 3.0, c, 0.0, 0.0, sn, 0.001, 0.0, 0.0, 0.0]
+    );
+    assert_eq!(x, vec![0.1, 0.0, 0.0, 0.01, 0.3, 0.02, 0.0, 0.0, 0.0, 0.0]);
+    // A quaternion within the tolerance of unit norm is normalised; omitted keys are zero and
+    // the identity.
+    let src = SPATIAL
+        .replace(
+            "attitude = { axis = [0.0, 0.0, 2.0], angle = 0.5 }",
+            "quaternion = [0.6, 0.0, 0.8000004, 0.0]",
+        )
+        .replace("r = [1.0, 2.0, 3.0]\n", "");
+    let s = Scene::from_toml_str(&src, "s.toml").unwrap();
+    let (y, _) = spatial_initial(&s.initial, 4, &s.initial_q(4), &[]);
+    let n = y[3..7].iter().map(|v| v * v).sum::<f64>().sqrt();
+    assert!((n - 1.0).abs() < 2.0 * f64::EPSILON, "{n}");
+    assert!((y[5] / y[3] - 0.8000004 / 0.6).abs() < 1e-15);
+    assert_eq!(&y[..3], &[0.0; 3]);
+    let empty = Scene::from_toml_str(&SPATIAL[..SPATIAL.find("r = [").unwrap()], "e.toml").unwrap();
+    let (y, x) = spatial_initial(&empty.initial, 2, &[], &[]);
+    assert_eq!(y, vec![0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(x, vec![0.0; 8]);
+    // An empty block fits either kind.
+    empty.validate_body("e.toml", &fake_body(Spatial)).unwrap();
+    empty.validate_body("e.toml", &fake_body(Planar)).unwrap();
+}
+
+#[test]
+fn a_block_of_the_other_kind_is_refused_at_its_value() {
+    use crate::MotionKind::{Planar, Spatial};
+    let s = Scene::from_toml_str(SPATIAL, "s.toml").unwrap();
+    let e = s.validate_body("s.toml", &fake_body(Planar)).unwrap_err();
+    eprintln!("{e}");
+    assert_eq!(e.key(), Some("initial.attitude"));
+    assert_eq!(e.location().map(|l| (l.line, l.col)), Some((14, 12)), "{e}");
+    assert!(e.to_string().contains("`spatial_hub` is planar"), "{e}");
+    let no_attitude = SPATIAL.replace("attitude = { axis = [0.0, 0.0, 2.0], angle = 0.5 }\n", "");
+    let s = Scene::from_toml_str(&no_attitude, "s.toml").unwrap();
+    let e = s.validate_body("s.toml", &fake_body(Planar)).unwrap_err();
+    assert_eq!(e.key(), Some("initial.omega"));
+    assert!(e.to_string().contains("omega = 1.0"), "{e}");
+    let only_r = no_attitude.replace("omega = [0.01, 0.3, 0.02]\n", "");
+    let s = Scene::from_toml_str(&only_r, "s.toml").unwrap();
+    let e = s.validate_body("s.toml", &fake_body(Planar)).unwrap_err();
+    assert_eq!(e.key(), Some("initial.r"));
+    assert!(
+        e.to_string()
+            .contains("expected 2 values `[x, y]` (the body `spatial_hub` is planar), got 3"),
+        "{e}"
+    );
+    s.validate_body("s.toml", &fake_body(Spatial)).unwrap();
+
+    // The planar scene on a spatial body: `theta` first, then a scalar `omega`, then `r`.
+    let p = Scene::from_toml_str(VALID, "a.toml").unwrap();
+    p.validate_body("a.toml", &fake_body(Planar)).unwrap();
+    let e = p.validate_body("a.toml", &fake_body(Spatial)).unwrap_err();
+    eprintln!("{e}");
+    assert_eq!(e.key(), Some("initial.theta"));
+    assert_eq!(e.location().map(|l| (l.line, l.col)), Some((12, 9)), "{e}");
+    assert!(
+        e.to_string().contains("quaternion = [e0, e1, e2, e3]"),
+        "{e}"
+    );
+    let p = Scene::from_toml_str(&VALID.replace("theta = 0.0\n", ""), "a.toml").unwrap();
+    let e = p.validate_body("a.toml", &fake_body(Spatial)).unwrap_err();
+    assert_eq!(e.key(), Some("initial.omega"));
+    assert!(e.to_string().contains("not a number"), "{e}");
+    let p = Scene::from_toml_str(
+        &VALID
+            .replace("theta = 0.0\n", "")
+            .replace("omega = 0.0\n", ""),
+        "a.toml",
+    )
+    .unwrap();
+    let e = p.validate_body("a.toml", &fake_body(Spatial)).unwrap_err();
+    assert_eq!(e.key(), Some("initial.r"));
+    assert_eq!(e.location().map(|l| l.line), Some(11), "{e}");
+    // The body's sizes are checked too.
+    let mut four = fake_body(Spatial);
+    four.n_modes = 3;
+    let s = Scene::from_toml_str(SPATIAL, "s.toml").unwrap();
+    assert_eq!(
+        s.validate_body("s.toml", &four).unwrap_err().key(),
+        Some("initial.q")
+    );
+}
+
+#[test]
+fn motion_checks_without_a_source_go_by_the_values() {
+    use crate::MotionKind::{Planar, Spatial};
+    let bare: Scene = toml::from_str(SPATIAL).unwrap();
+    bare.validate_motion("s.toml", Spatial).unwrap();
+    let e = bare.validate_motion("s.toml", Planar).unwrap_err();
+    assert!(
+        e.location().is_none() && e.key() == Some("initial.attitude"),
+        "{e}"
+    );
+    let bare: Scene = toml::from_str(VALID).unwrap();
+    bare.validate_motion("a.toml", Planar).unwrap();
+    // All zeros: nothing says planar but the two-component vectors, which are zero.
+    bare.validate_motion("a.toml", Spatial).unwrap();
+    let mut moving = bare.clone();
+    moving.initial.omega = 1.0;
+    assert_eq!(
+        moving.validate_motion("a.toml", Spatial).unwrap_err().key(),
+        Some("initial.omega")
+    );
+}
+
+#[test]
+fn initial_blocks_round_trip_through_toml() {
+    for src in [VALID, SPATIAL] {
+        let s = Scene::from_toml_str(src, "a.toml").unwrap();
+        let text = toml::to_string(&s.initial).unwrap();
+        let back: Initial = toml::from_str(&text).unwrap();
+        assert_eq!(back, s.initial, "{text}");
+    }
+    // `omega` takes an integer as a number, as before.
+    let s = Scene::from_toml_str(&VALID.replace("omega = 0.0", "omega = 2"), "a.toml").unwrap();
+    assert_eq!((s.initial.omega, s.initial.omega_body.clone()), (2.0, None));
+}
