@@ -262,7 +262,7 @@ mod tests {
             1.0,
             2.5,
             3.0,
-            3.14159,
+            3.1,
             std::f64::consts::PI - 1e-9,
         ];
         for &angle in &angles {

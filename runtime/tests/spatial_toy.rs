@@ -465,7 +465,8 @@ fn the_drivers_forward_the_projection_to_the_quaternion() {
     let mut z0 = SVector::<f64, 25>::zeros();
     z0.as_mut_slice()[..13].copy_from_slice(start(OMEGA0).as_slice());
     z0[13] = 1e-3;
-    let runs: [(&str, &dyn Fn(&mut P<'_>) -> Outcome<25>); 3] = [
+    type RunFn<'f> = dyn Fn(&mut P<'_>) -> Outcome<25> + 'f;
+    let runs: [(&str, &RunFn<'_>); 3] = [
         ("rk4", &|p| {
             Rk4::new(0.5)
                 .integrate(p, 0.0, z0, &[40.0], |_, _| ControlFlow::Continue(()))
@@ -538,6 +539,63 @@ fn the_drivers_forward_the_projection_to_the_quaternion() {
         }
         assert_eq!(unprojected.stats.max_norm_error, 0.0);
         assert!(norm_error(unprojected.y.as_slice()) > 0.0);
+    }
+}
+
+#[test]
+fn the_prescribed_drivers_forward_the_projection() {
+    use quasiflex_runtime::prescribed::{
+        PrescribedFullOde, PrescribedPerturbationOde, Prescription,
+    };
+    // No law active: the prescribed drivers are the free ones, with their own projection hook.
+    let law = Prescription::default();
+    for project in [true, false] {
+        let model = Rigid {
+            project,
+            ..ASYMMETRIC
+        };
+        let mut full = PrescribedFullOde::<_, _, 7, 6, 13>::new(model, NoLoads, law, [0.0; 3]);
+        let a = Rk4::new(0.5)
+            .integrate(&mut full, 0.0, start(OMEGA0), &[40.0], |_, _| {
+                ControlFlow::Continue(())
+            })
+            .unwrap();
+        let mut z0 = SVector::<f64, 25>::zeros();
+        z0.as_mut_slice()[..13].copy_from_slice(start(OMEGA0).as_slice());
+        let mut pert =
+            PrescribedPerturbationOde::<_, _, 7, 6, 6, 6, 25>::new(model, NoLoads, law, [0.0; 3])
+                .unwrap();
+        let b = Rk4::new(0.5)
+            .integrate(
+                &mut pert,
+                0.0,
+                z0,
+                &[40.0],
+                |_, _| ControlFlow::Continue(()),
+            )
+            .unwrap();
+        for (name, e, max) in [
+            (
+                "prescribed full",
+                norm_error(a.y.as_slice()),
+                a.stats.max_norm_error,
+            ),
+            (
+                "prescribed perturbation",
+                norm_error(b.y.as_slice()),
+                b.stats.max_norm_error,
+            ),
+        ] {
+            if project {
+                assert!(
+                    e < 4.0 * f64::EPSILON && max > 1e-10,
+                    "{name}: {e:e} {max:e}"
+                );
+            } else {
+                // RK4 at this step leaves the sphere by about what the projection removed.
+                assert!(e > 1e-10 && max == 0.0, "{name}: {e:e} {max:e}");
+            }
+        }
     }
 }
 
