@@ -4,7 +4,10 @@
 //!
 //! Both integrate forward from `t0` and report the state at requested output times through an
 //! observer that may stop the run. A state that is not finite is never returned: it is either
-//! rejected (adaptive) or reported as [`IntegrateError::NonFinite`].
+//! rejected (adaptive) or reported as [`IntegrateError::NonFinite`]. After every accepted step
+//! (and never inside one) the system's [`OdeSystem::project`] puts the state back on its
+//! constraint (a spatial body's unit quaternion); [`Stats::max_norm_error`] keeps the largest
+//! error it removed.
 
 use nalgebra::SVector;
 use std::ops::ControlFlow;

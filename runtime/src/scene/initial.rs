@@ -160,10 +160,12 @@ impl Initial {
             && e.len() == 4
         {
             let mut e = [e[0], e[1], e[2], e[3]];
-            if crate::attitude::quat_normalise(&mut e) < 1.0 {
-                return e;
+            let n2: f64 = e.iter().map(|v| v * v).sum();
+            if !(n2 > 0.0 && n2.is_finite()) {
+                return IDENTITY;
             }
-            return IDENTITY;
+            crate::attitude::quat_normalise(&mut e);
+            return e;
         }
         if let Some(a) = &self.attitude
             && a.axis.len() == 3

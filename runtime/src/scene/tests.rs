@@ -359,3 +359,26 @@ fn initial_blocks_round_trip_through_toml() {
     let s = Scene::from_toml_str(&VALID.replace("omega = 0.0", "omega = 2"), "a.toml").unwrap();
     assert_eq!((s.initial.omega, s.initial.omega_body.clone()), (2.0, None));
 }
+
+#[test]
+fn a_quaternion_built_in_code_is_normalised_whatever_its_norm() {
+    let i = Initial {
+        quaternion: Some(vec![0.0, 0.0, 0.0, 2.0]),
+        ..Initial::default()
+    };
+    assert_eq!(i.unit_quaternion(), [0.0, 0.0, 0.0, 1.0]);
+    let zero = Initial {
+        quaternion: Some(vec![0.0; 4]),
+        ..Initial::default()
+    };
+    assert_eq!(zero.unit_quaternion(), crate::attitude::IDENTITY);
+    let turn = Initial {
+        attitude: Some(AxisAngle {
+            axis: vec![1.0, 0.0, 0.0],
+            angle: std::f64::consts::PI,
+        }),
+        ..Initial::default()
+    };
+    let e = turn.unit_quaternion();
+    assert!(e[0].abs() < 1e-16 && (e[1] - 1.0).abs() < 1e-16, "{e:?}");
+}
