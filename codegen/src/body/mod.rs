@@ -9,6 +9,7 @@ mod eval;
 mod foreshorten;
 mod integrate;
 mod linalg;
+mod spatial;
 mod strain;
 #[cfg(test)]
 mod tests;
@@ -18,6 +19,10 @@ use crate::spec::{Axis, Family, ForceDir};
 pub use foreshorten::Foreshortening;
 pub use integrate::{integrate, integrate_variant};
 pub(crate) use linalg::cholesky;
+pub use spatial::{
+    AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad,
+    SpatialLoadKind, SpatialPoint, integrate_spatial,
+};
 
 /// Largest number of modes accepted per field (the parser's limit too, from `spec`): it also
 /// bounds the quadrature work (≈ 2100 points × n² for K) on absurd input.
@@ -42,7 +47,9 @@ pub fn quadrature_plan(family: Family) -> (usize, usize) {
     let n = family.modes();
     let order = match family {
         Family::Polynomial { .. } => (n + 3).clamp(8, 20),
-        Family::FreeFreeBeam { .. } | Family::ClampedFreeBeam { .. } => 8,
+        Family::FreeFreeBeam { .. }
+        | Family::ClampedFreeBeam { .. }
+        | Family::ClampedFreeRod { .. } => 8,
     };
     (order, 4 * n + 8)
 }

@@ -1,8 +1,10 @@
 //! The `.body` language: Rust tokens (so `//` comments, literals and spans come from
-//! proc-macro2), parsed with `syn` into a [`BodySpec`].
+//! proc-macro2), parsed with `syn` into a [`Declared`] body: a planar [`BodySpec`]
+//! ([`parse_body`] reads only these) or a [`crate::spec::SpatialBodySpec`]
+//! ([`parse_declared`] reads both).
 //!
 //! Grammar (items in any order inside the braces; `//` and `/* */` comments are dropped by the
-//! tokenizer, `///` and `//!` doc comments are accepted and ignored):
+//! tokenizer, `///` and `//!` doc comments are accepted and ignored). A planar body:
 //!
 //! ```text
 //! file    := "//!"* "///"* "body" IDENT "{" ("///"* item)* "}"
@@ -33,11 +35,53 @@
 //! NUMBER  := integer or float literal without suffix, finite as f64
 //! ```
 //!
-//! Required: motion, origin, line, mass_per_length, at least one field, strain_energy; the
-//! `IDENT` after `at` must be the line coordinate. Names: a parameter sees earlier parameters;
-//! line bounds, the origin, the hub, point masses and load stations see all parameters;
-//! mass_per_length also the line coordinate; strain_energy also the fields (bare `w` is the
-//! field's value).
+//! A spatial body (`motion: spatial;`) has a hub and appendages instead of one line:
+//!
+//! ```text
+//! item    := "motion" ":" "spatial" ";"
+//!          | "origin" ":" "at" "(" vec3 ")" ";"                 (optional; default [0, 0, 0])
+//!          | "param" IDENT "=" expr ";"
+//!          | "hub" "(" shubarg ("," shubarg)* ","? ")" ";"     (optional; all three, once each)
+//!          | "appendage" IDENT "{" ("///"* appitem)* "}"       (one or more, names unique)
+//!          | "load" IDENT ":" "torque" "(" ("x" | "y" | "z") ")" ";"
+//!          | "load" IDENT ":" "force" "(" SDIR ")" "at" IDENT "(" IDENT "=" expr ")" ";"
+//!          | "load" IDENT ":" "gravity" "(" ("inertial_x" | "inertial_y" | "inertial_z") ")" ";"
+//!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//! shubarg := "mass" "=" expr | "center" "=" vec3 | "inertia" "=" "[" vec3 "," vec3 "," vec3 "]"
+//! appitem := "root" "=" vec3 ";"
+//!          | "direction" "=" "-"? ("x" | "y" | "z") ";"
+//!          | "line" IDENT "in" expr ".." expr ";"
+//!          | "mass_per_length" "=" expr ";"
+//!          | "polar_mass_moment" "=" expr ";"                  (optional; needed by torsion)
+//!          | "field" IDENT ":" ("transverse" "(" ("x" | "y" | "z") ")" | "torsion" | "axial")
+//!            "=" (family | "clamped_free_rod" "(" "modes" "=" INT ")") ";"
+//!          | "strain_energy" "=" expr ";"
+//! vec3    := "[" expr "," expr "," expr ","? "]"
+//! SDIR    := DIR | "body_z" | "inertial_z"
+//! ```
+//!
+//! Required in a planar body: motion, origin, line, mass_per_length, at least one field,
+//! strain_energy; the `IDENT` after `at` must be the line coordinate. Names: a parameter sees
+//! earlier parameters; line bounds, the origin, the hub, point masses and load stations see all
+//! parameters; mass_per_length also the line coordinate; strain_energy also the fields (bare
+//! `w` is the field's value).
+//!
+//! In a spatial body every appendage requires root, direction, line, mass_per_length, at least
+//! one field and strain_energy. A transverse field's axis is across the line (not its
+//! `direction`), torsion and axial fields act along it (their [`crate::spec::FieldSpec`]
+//! direction is the line's axis); `clamped_free_rod` is for torsion and axial fields only (its
+//! functions have a nonzero root slope: no clamped bending); a torsion field needs
+//! `polar_mass_moment`; one field per kind and direction in an appendage. Field names are
+//! unique across the body, appendage names too. Names: an appendage's mass_per_length and
+//! polar_mass_moment see the parameters and its line coordinate, its strain_energy also its own
+//! fields; roots, bounds, the origin, the hub and force stations see the parameters. In
+//! `force(..) at APP(s = e)`, `APP` is a declared appendage and `s` its line coordinate.
+//! Torques are couples on the body frame (no station). The items of a planar body that have no
+//! place here (a top-level line, mass_per_length, field or strain_energy, point masses,
+//! stiffening, a scalar hub inertia, `mass_center` or a station origin) are refused where they
+//! are, and so are the spatial items in a planar body (appendages, gravity, z directions,
+//! a hub's centre or tensor, a point origin, an appendage station); torques about x or y in
+//! a planar body are left to `body::integrate`, which refuses them.
 //!
 //! `mass tip: point(mass = 0.5) at x = L;` adds a point mass on the line at that station
 //! (several allowed, names unique). It has no rotary inertia (`inertia` is refused): one at a
@@ -51,22 +95,26 @@
 //! stiffens bending in the full and the first-order equations.
 //!
 //! Physical sense (positive lengths and masses, stations on the line, a positive definite
-//! stiffness) is checked by `body::integrate`, which evaluates the expressions.
+//! stiffness, a symmetric positive inertia tensor) is checked by the integrals, which evaluate
+//! the expressions.
 //!
-//! Syntax errors are recovered from at the next `;` or item keyword, and name checks run over
-//! everything that parsed, so one [`SourceError`] carries every problem in the file.
+//! Syntax errors are recovered from at the next `;` or item keyword (inside an appendage, at
+//! the next of its item keywords), and name checks run over everything that parsed, so one
+//! [`SourceError`] carries every problem in the file. Without a `motion` item a body with
+//! appendages is judged as spatial (and the item reported missing).
 
 mod attach;
 mod expr;
 mod items;
 mod lex;
 mod names;
+mod spatial;
 mod state;
 mod suggest;
 mod tokens;
 
 use crate::error::{Diagnostic, SourceError};
-use crate::spec::{BodySpec, SrcSpan};
+use crate::spec::{BodySpec, Declared, SrcSpan};
 use items::parse_top;
 use lex::{Locator, MAX_NESTING, too_deep, unbalanced};
 use names::finish;
@@ -84,6 +132,7 @@ pub use crate::spec::MAX_MODES;
 /// rather than risking a stack overflow in the recursive descent.
 const MAX_DEPTH: usize = 64;
 
+/// The items of a planar body, in the order its messages list them.
 const ITEM_KEYS: &[&str] = &[
     "motion",
     "origin",
@@ -99,34 +148,156 @@ const ITEM_KEYS: &[&str] = &[
     "stiffening",
 ];
 
+/// The top-level items of a spatial body.
+const SPATIAL_KEYS: &[&str] = &[
+    "motion",
+    "origin",
+    "param",
+    "hub",
+    "appendage",
+    "load",
+    "variants",
+];
+
+/// Every top-level key of either motion kind (parsed, then judged against the motion).
+const TOP_KEYS: &[&str] = &[
+    "motion",
+    "origin",
+    "param",
+    "line",
+    "mass_per_length",
+    "field",
+    "strain_energy",
+    "hub",
+    "load",
+    "mass",
+    "variants",
+    "stiffening",
+    "appendage",
+];
+
+/// Top-level items a spatial body does not take (its lines are appendages).
+const PLANAR_ONLY: &[&str] = &[
+    "line",
+    "mass_per_length",
+    "field",
+    "strain_energy",
+    "mass",
+    "stiffening",
+];
+
+/// The items inside `appendage NAME { .. }`.
+const APPENDAGE_KEYS: &[&str] = &[
+    "root",
+    "direction",
+    "line",
+    "mass_per_length",
+    "polar_mass_moment",
+    "field",
+    "strain_energy",
+];
+
 const FUNCTIONS: &[&str] = &["sin", "cos", "sqrt", "exp", "powi", "dx", "dx2"];
 
+/// Families of a bending (transverse) field.
 const FAMILIES: &[&str] = &["free_free_beam", "clamped_free_beam", "polynomial"];
 
+/// Families of a torsion or axial field: the bending ones and the fixed-free rod's.
+const ROD_FAMILIES: &[&str] = &[
+    "free_free_beam",
+    "clamped_free_beam",
+    "polynomial",
+    "clamped_free_rod",
+];
+
+/// Force directions of a planar body, and of a spatial one.
 const FORCE_DIRS: &[&str] = &["body_x", "body_y", "inertial_x", "inertial_y"];
+const SPATIAL_FORCE_DIRS: &[&str] = &[
+    "body_x",
+    "body_y",
+    "body_z",
+    "inertial_x",
+    "inertial_y",
+    "inertial_z",
+];
 
 const ALLOWED: &str = "expressions may use numbers, names, `+ - * /`, unary `-`, parentheses, \
      `sin cos sqrt exp` (one argument), `powi(e, k)` (k an integer literal), and in \
      `strain_energy` a field `w`, `dx(w)`, `dx2(w)`";
 
-/// Reads and parses a `.body` file; returns the spec and the source text (for later errors).
-/// A read failure becomes a [`SourceError`] with an empty span and the I/O message.
+/// Reads and parses a planar `.body` file; returns the spec and the source text (for later
+/// errors). A read failure becomes a [`SourceError`] with an empty span and the I/O message.
 pub fn parse_file(path: &Path) -> Result<(BodySpec, String), SourceError> {
-    let source = std::fs::read_to_string(path).map_err(|e| {
+    let source = read(path)?;
+    let spec = parse_body(path, &source)?;
+    Ok((spec, source))
+}
+
+/// Reads and parses a `.body` file of either motion kind; returns it and the source text.
+pub fn parse_declared_file(path: &Path) -> Result<(Declared, String), SourceError> {
+    let source = read(path)?;
+    let spec = parse_declared(path, &source)?;
+    Ok((spec, source))
+}
+
+fn read(path: &Path) -> Result<String, SourceError> {
+    std::fs::read_to_string(path).map_err(|e| {
         SourceError::single(
             path,
             "",
             SrcSpan::default(),
             format!("cannot read `{}`: {e}", path.display()),
         )
-    })?;
-    let spec = parse_body(path, &source)?;
-    Ok((spec, source))
+    })
 }
 
-/// Parses the text of a `.body` file. `path` is only recorded (in the spec and in errors).
-/// Every syntax and name error found is returned together, sorted by position.
+/// Parses the text of a planar `.body` file. `path` is only recorded (in the spec and in
+/// errors). Every syntax and name error found is returned together, sorted by position. A
+/// spatial body is refused at its `motion` item (after its own errors, if any): it is read by
+/// [`parse_declared`].
 pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
+    match parse_declared(path, source)? {
+        Declared::Planar(spec) => Ok(spec),
+        Declared::Spatial(spec) => {
+            let loc = Locator::new(source);
+            let at = motion_span(source, &loc).unwrap_or(spec.name_span);
+            Err(SourceError::single(
+                path,
+                source,
+                at,
+                format!(
+                    "body `{}` is spatial (`motion: spatial;`); `parse_body` reads planar                      bodies only, read it with `dsl::parse_declared`",
+                    spec.name
+                ),
+            ))
+        }
+    }
+}
+
+/// Where `spatial` of the first `motion: spatial` is, if the tokens say so.
+fn motion_span(source: &str, loc: &Locator) -> Option<SrcSpan> {
+    let tokens = TokenStream::from_str(source).ok()?;
+    let body = tokens.into_iter().find_map(|t| match t {
+        proc_macro2::TokenTree::Group(g) if g.delimiter() == proc_macro2::Delimiter::Brace => {
+            Some(g)
+        }
+        _ => None,
+    })?;
+    let toks: Vec<proc_macro2::TokenTree> = body.stream().into_iter().collect();
+    toks.windows(3).find_map(|w| match w {
+        [
+            proc_macro2::TokenTree::Ident(m),
+            proc_macro2::TokenTree::Punct(_),
+            proc_macro2::TokenTree::Ident(v),
+        ] if m == "motion" && v == "spatial" => Some(loc.span(v.span())),
+        _ => None,
+    })
+}
+
+/// Parses the text of a `.body` file of either motion kind: `motion: planar;` gives what
+/// [`parse_body`] gives, `motion: spatial;` a [`crate::spec::SpatialBodySpec`]. Every syntax and name
+/// error found is returned together, sorted by position.
+pub fn parse_declared(path: &Path, source: &str) -> Result<Declared, SourceError> {
     let loc = Locator::new(source);
     LAST.set(None);
     let mut cx = Cx {
