@@ -2,7 +2,7 @@
 //! mistake and must be refused with a message that names the file, `line:col`, what is wrong
 //! and what would be right. The messages are pinned, one snapshot per file.
 
-use quasiflex_runtime::Scene;
+use quasiflex_runtime::{MotionKind, Scene};
 use std::path::{Path, PathBuf};
 
 /// A fictitious body for the checks that need one.
@@ -72,10 +72,30 @@ fn every_bad_scene_is_refused_with_its_location() {
 fn shipped_scenes_are_accepted() {
     let files = toml_files("scenes");
     assert!(!files.is_empty());
+    let mut spatial = 0;
     for rel in &files {
+        let text = std::fs::read_to_string(workspace().join(rel)).unwrap();
+        let scene = Scene::from_toml_str(&text, rel).unwrap_or_else(|e| panic!("{e}"));
+        if scene.initial.is_spatial() {
+            // The fictitious body is planar: a spatial scene (its own mode count and loads)
+            // is checked for its kind only, which a planar body must refuse.
+            scene
+                .validate_motion(rel, MotionKind::Spatial)
+                .unwrap_or_else(|e| panic!("{e}"));
+            assert!(
+                scene.validate_motion(rel, MotionKind::Planar).is_err(),
+                "{rel}"
+            );
+            spatial += 1;
+            continue;
+        }
         // The shipped end-origin beam's second load is a thrust (`planar_beam_end.body`).
         check_with(rel, N_MODES, &["torque", "push", "thrust"]).unwrap_or_else(|e| panic!("{e}"));
+        scene
+            .validate_motion(rel, MotionKind::Planar)
+            .unwrap_or_else(|e| panic!("{e}"));
     }
+    eprintln!("{} shipped scenes, {spatial} of them spatial", files.len());
 }
 
 proptest::proptest! {
