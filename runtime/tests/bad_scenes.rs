@@ -1,13 +1,40 @@
-//! The corpus of wrong scene files (`tests/bad/scenes/` at the workspace root): each holds one
-//! mistake and must be refused with a message that names the file, `line:col`, what is wrong
-//! and what would be right. The messages are pinned, one snapshot per file.
+//! The corpus of wrong scene files (`tests/bad/scenes/` at the workspace root, checked against a
+//! fictitious planar body, and `tests/bad/spatial_scenes/`, against a fictitious spatial one):
+//! each holds one mistake and must be refused with a message that names the file, `line:col`,
+//! what is wrong and what would be right. The messages are pinned, one snapshot per file.
 
-use quasiflex_runtime::{MotionKind, Scene};
+use quasiflex_runtime::{BodyInfo, MotionKind, Scene};
 use std::path::{Path, PathBuf};
 
 /// A fictitious body for the checks that need one.
 const N_MODES: usize = 4;
 const LOADS: &[&str] = &["torque", "push"];
+
+/// The fictitious body of either motion kind: `tests/bad/scenes/` is checked against the
+/// planar one, `tests/bad/spatial_scenes/` against the spatial one.
+fn fictitious(motion: MotionKind) -> BodyInfo {
+    let spatial = motion == MotionKind::Spatial;
+    BodyInfo {
+        name: "fictitious",
+        base: "fictitious",
+        declared: "Fictitious",
+        source: "fictitious.body",
+        motion,
+        n_modes: N_MODES,
+        rigid_coordinates: if spatial { 7 } else { 3 },
+        rigid_velocities: if spatial { 6 } else { 3 },
+        coordinates: &[],
+        velocities: &[],
+        loads: LOADS,
+        length: 1.0,
+        stations: &[],
+        mode_shapes: &[],
+        tip_modes: &[],
+        mode_slopes: &[],
+        first_frequency: 1.0,
+        stiffening: false,
+    }
+}
 
 fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -17,9 +44,14 @@ fn workspace() -> PathBuf {
 }
 
 /// The scene at `rel` (relative to the workspace root, so messages do not depend on the
-/// machine), parsed and checked against the fictitious body.
-fn check(rel: &str) -> Result<Scene, String> {
-    check_with(rel, N_MODES, LOADS)
+/// machine), parsed and checked against the fictitious body of that motion kind.
+fn check(rel: &str, motion: MotionKind) -> Result<Scene, String> {
+    let text = std::fs::read_to_string(workspace().join(rel)).map_err(|e| e.to_string())?;
+    let scene = Scene::from_toml_str(&text, rel).map_err(|e| e.to_string())?;
+    scene
+        .validate_body(rel, &fictitious(motion))
+        .map_err(|e| e.to_string())?;
+    Ok(scene)
 }
 
 fn check_with(rel: &str, n_modes: usize, loads: &[&str]) -> Result<Scene, String> {
@@ -42,13 +74,14 @@ fn toml_files(dir: &str) -> Vec<String> {
     files
 }
 
-#[test]
-fn every_bad_scene_is_refused_with_its_location() {
-    let files = toml_files("tests/bad/scenes");
-    assert!(files.len() >= 15, "only {} bad scenes", files.len());
+/// Every scene of `dir` is refused by the fictitious body of `motion`, each message located
+/// and pinned (snapshot names: the file stems, unique over both folders).
+fn refused_with_location(dir: &str, motion: MotionKind, at_least: usize) {
+    let files = toml_files(dir);
+    assert!(files.len() >= at_least, "only {} bad scenes", files.len());
     let mut accepted = Vec::new();
     for rel in &files {
-        match check(rel) {
+        match check(rel, motion) {
             Ok(_) => accepted.push(rel.clone()),
             Err(message) => {
                 // Every message points into its file: `path:line:col: …`.
@@ -65,6 +98,17 @@ fn every_bad_scene_is_refused_with_its_location() {
         }
     }
     assert!(accepted.is_empty(), "accepted: {accepted:?}");
+}
+
+#[test]
+fn every_bad_scene_is_refused_with_its_location() {
+    refused_with_location("tests/bad/scenes", MotionKind::Planar, 15);
+}
+
+/// Scenes wrong for a spatial body only (a planar block, a planar-sized vector).
+#[test]
+fn every_bad_spatial_scene_is_refused_with_its_location() {
+    refused_with_location("tests/bad/spatial_scenes", MotionKind::Spatial, 4);
 }
 
 /// The corpus is wrong only where it means to be: the shipped scenes pass the same checks.
