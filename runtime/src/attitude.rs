@@ -99,6 +99,30 @@ pub fn quat_exp(pi: &[f64; 3]) -> Quat {
     [half.cos(), s * pi[0], s * pi[1], s * pi[2]]
 }
 
+/// The rate of [`quat_exp`] along a path `π(t)`: `d/dt exp(π/2)` at `π` with `π̇`. With
+/// `θ = |π|`, `exp = (cos(θ/2), s(θ) π)`, `s = sin(θ/2)/θ`: the scalar part moves at
+/// `−½ s (π·π̇)` and the vector part at `s π̇ + (s'(θ)/θ)(π·π̇) π`; `s'/θ` by its series below
+/// θ = 0.1, where the closed form would cancel.
+pub fn quat_exp_rate(pi: &[f64; 3], pidot: &[f64; 3]) -> Quat {
+    let theta = norm3(pi);
+    let s = 0.5 * sinc(0.5 * theta);
+    let ds = if theta < 0.1 {
+        // Σ_k≥1 (−1)^k 2k θ^(2k−2) / (2^(2k+1) (2k+1)!); the next term is below 2e-18 of the
+        // first here.
+        let t2 = theta * theta;
+        -1.0 / 24.0 + t2 * (1.0 / 960.0 + t2 * (-1.0 / 107_520.0 + t2 / 23_224_320.0))
+    } else {
+        (0.5 * theta * (0.5 * theta).cos() - (0.5 * theta).sin()) / (theta * theta * theta)
+    };
+    let pp = dot3(pi, pidot);
+    [
+        -0.5 * s * pp,
+        s * pidot[0] + ds * pp * pi[0],
+        s * pidot[1] + ds * pp * pi[1],
+        s * pidot[2] + ds * pp * pi[2],
+    ]
+}
+
 /// The rotation vector `π` of a unit `e`, with `|π| ≤ π` (the inverse of [`quat_exp`] up to the
 /// sign of `e`, which both signs describe).
 pub fn quat_log(e: &Quat) -> [f64; 3] {
@@ -321,6 +345,32 @@ mod tests {
                 .map(|k| (back[k] - e[k]).abs().min((back[k] + e[k]).abs()))
                 .fold(0.0, f64::max);
             assert!(d < 1e-15, "{d:e}");
+        }
+    }
+
+    #[test]
+    fn rate_of_the_exponential_is_its_derivative() {
+        // Against a fourth-order central difference of quat_exp, across the series' edge.
+        let mut rng = Lcg(5);
+        for scale in [0.0, 1e-6, 0.05, 0.099, 0.101, 0.5, 2.0, 3.0] {
+            for _ in 0..100 {
+                let pi = [rng.next() * scale, rng.next() * scale, rng.next() * scale];
+                let pd = [rng.next(), rng.next(), rng.next()];
+                let at =
+                    |h: f64| quat_exp(&[pi[0] + h * pd[0], pi[1] + h * pd[1], pi[2] + h * pd[2]]);
+                let h = 1e-3;
+                let (p1, m1, p2, m2) = (at(h), at(-h), at(2.0 * h), at(-2.0 * h));
+                let rate = quat_exp_rate(&pi, &pd);
+                for k in 0..4 {
+                    let fd = (8.0 * (p1[k] - m1[k]) - (p2[k] - m2[k])) / (12.0 * h);
+                    assert!(
+                        (rate[k] - fd).abs() < 1e-11,
+                        "|π| = {}: {} vs {fd}",
+                        norm3(&pi),
+                        rate[k]
+                    );
+                }
+            }
         }
     }
 

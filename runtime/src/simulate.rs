@@ -534,7 +534,8 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
 /// state, `q1`, `p1` are kept and `R1`, `θ1`, `V1`, `ω1` reset. The new `x0` makes the new zero
 /// order move as the old zero plus first order did: its coordinate rates `S0(y0') x0'` equal the
 /// rigid rows of `ẏ0 + ẏ1` (P11: `Ṙ0 + C0 (V1 + π1 × V0)`, `θ̇0 + θ̇1`), solved in least
-/// squares (a square solve in the plane).
+/// squares (a square solve in the plane). In space the attitude rows are the rate of
+/// `e0 ⊗ exp(π1/2)` (seven rates for six velocities, consistent since the rate is tangent).
 ///
 /// Why not the rigid rows of `M(y) x` of the reconstructed state (the body-frame momenta): at
 /// the unchanged total `y` they give `x0' = x0 + x1` exactly (the mass matrix cancels), and the
@@ -585,9 +586,29 @@ where
     ZeroOrderModel::kinematics(&body, y0, x0, &mut yd0);
     let mut yd1 = SVector::<f64, NY1>::zeros();
     FirstOrderModel::kinematics(&body, &at, y1, x1, &mut yd1);
-    // The rigid rows of ẏ1 are its first NY0 entries (y1 = [R1; π1; q1]); a parameterised
-    // attitude (quaternion) would need its own map from π̇1 here.
-    let target = DVector::from_fn(NY0, |i, _| yd0[i] + yd1[i]);
+    let target = if NY0 == NX0 {
+        // In the plane the rigid rows of ẏ1 are its first NY0 entries (y1 = [R1; θ1; q1]).
+        DVector::from_fn(NY0, |i, _| yd0[i] + yd1[i])
+    } else if NY0 == 7 && NX0 == 6 && NY1 >= 6 {
+        // In space the total attitude is e0 ⊗ exp(π1/2) (R = R0 + R1 as in the plane): its
+        // rate is ė0 ⊗ exp(π1/2) + e0 ⊗ d/dt exp(π1/2), with π̇1 from the first order.
+        use crate::attitude::{quat_exp, quat_exp_rate, quat_mul};
+        let pi1 = [y1[3], y1[4], y1[5]];
+        let e0 = [y0[3], y0[4], y0[5], y0[6]];
+        let ed0 = [yd0[3], yd0[4], yd0[5], yd0[6]];
+        let a = quat_mul(&ed0, &quat_exp(&pi1));
+        let b = quat_mul(&e0, &quat_exp_rate(&pi1, &[yd1[3], yd1[4], yd1[5]]));
+        DVector::from_fn(7, |i, _| {
+            if i < 3 {
+                yd0[i] + yd1[i]
+            } else {
+                a[i - 3] + b[i - 3]
+            }
+        })
+    } else {
+        // A layout the runtime does not know: no restart rather than a wrong one.
+        return None;
+    };
     // S0(y0') column by column: the zero-order kinematics is linear in x0.
     let mut s0 = DMatrix::<f64>::zeros(NY0, NX0);
     for c in 0..NX0 {
@@ -910,3 +931,6 @@ fn finish_prescribed<const N: usize>(
         ..outcome(o, warnings)
     })
 }
+
+#[cfg(test)]
+mod tests;
