@@ -129,6 +129,14 @@ pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
             sim.restarts[0]
         )
     };
+    // A spatial body's quaternion is renormalised after every step: how far it had drifted.
+    let restarts = match body.info().motion {
+        quasiflex_runtime::MotionKind::Spatial => {
+            let e = sim.stats.max_norm_error;
+            format!("{restarts}max| |e| - 1 | before projection = {e:.1e}, ")
+        }
+        quasiflex_runtime::MotionKind::Planar => restarts,
+    };
     println!(
         "{} {}: t = {} s, {}, max|tip| = {:.3e} m, {conservation}, {restarts}steps = {} ({} rejected), \
          rhs = {}, wall = {:.1} ms -> {}",
@@ -181,7 +189,7 @@ pub fn simulate<S: Sink>(
     sink: &mut S,
 ) -> anyhow::Result<Simulation> {
     let info = body.info();
-    scene.validate(path, info.n_modes, info.loads)?;
+    scene.validate_body(path, info)?;
     let loads = scene.load_set(info.loads);
     let t_out = scene.output_times();
     let (y, x) = body.initial_state(

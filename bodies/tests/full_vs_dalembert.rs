@@ -46,6 +46,7 @@ fn generalised_forces(b: &BodyIntegrals, g: &[f64], u: &[f64]) -> Vec<f64> {
                     ForceDir::InertialY => [0.0, u],
                     ForceDir::BodyX => [c * u, s * u],
                     ForceDir::BodyY => [-s * u, c * u],
+                    ForceDir::BodyZ | ForceDir::InertialZ => unreachable!("out of the plane"),
                 };
                 // ∂R_P/∂R = I, ∂R_P/∂θ = C E s, ∂R_P/∂q_j = C e_y φ_j (THEORY 3.2 virtual work).
                 let w: f64 = phi.iter().zip(&g[3..]).map(|(a, b)| a * b).sum();

@@ -24,12 +24,12 @@ fn registry_round_trips_and_variants_are_ordered() {
 #[test]
 fn length_is_the_beam_length() {
     // ℓ = √(12 I_c / m) is a uniform beam's length, whatever the frame's origin: the planar
-    // beams are 2 m, the spin-up beam 10 m.
+    // beams are 2 m, the spin-up beam 10 m (bodies with a hub or in space have other ℓ).
     for b in REGISTRY.bodies() {
-        let want = if b.info().base == "spin_arm" {
-            10.0
-        } else {
-            2.0
+        let want = match b.info().base {
+            "spin_arm" => 10.0,
+            "planar_beam" | "planar_beam_end" => 2.0,
+            _ => continue,
         };
         assert!((b.info().length - want).abs() < 1e-12, "{}", b.info().name);
     }
@@ -83,6 +83,17 @@ fn mode_shapes_end_at_the_tip_values() {
     for b in REGISTRY.bodies() {
         let info = b.info();
         let n = info.n_modes;
+        if info.motion == quasiflex_runtime::MotionKind::Spatial {
+            // One block of stations per appendage and axis; the tip is the first block's end.
+            let k = quasiflex_codegen::glue::STATIONS - 1;
+            assert_eq!(
+                &info.mode_shapes[k * n..(k + 1) * n],
+                info.tip_modes,
+                "{}",
+                info.name
+            );
+            continue;
+        }
         let last = &info.mode_shapes[(info.stations.len() - 1) * n..];
         for (a, t) in last.iter().zip(info.tip_modes) {
             assert!(

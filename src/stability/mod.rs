@@ -311,7 +311,7 @@ pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
     // Validate every row's scene on its body before anything runs.
     for p in &points {
         let info = p.body.info();
-        p.scene.validate(&path, info.n_modes, info.loads)?;
+        p.scene.validate_body(&path, info)?;
     }
     // Prescribed rigid motion is run by the full and perturbation models, not by the rigid
     // model or the split scheme: those cells are left out rather than failed.
