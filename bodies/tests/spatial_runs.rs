@@ -494,3 +494,37 @@ fn tumble_grows_at_the_rigid_and_the_flexible_rates() {
     assert!((fitted_full / flexible - 1.0).abs() < 0.01);
     assert!((fitted_pert / flexible - 1.0).abs() < 0.01);
 }
+
+/// The spacecraft's 30° slew (`scenes/spacecraft_slew.toml`), both models: the hub turns 30°
+/// within 2e-5 rad, the appendages' residual vibration after the pulse and the hub's pointing
+/// error are small, and the perturbation model follows the full one (figures in the README).
+#[test]
+fn spacecraft_slew_figures() {
+    let sc = scene("spacecraft_slew");
+    let b = REGISTRY.get("spacecraft").unwrap();
+    let info = b.info();
+    let (full, _) = scene_run(&sc, ModelKind::Full);
+    let (pert, _) = scene_run(&sc, ModelKind::Perturbation);
+    let target = std::f64::consts::PI / 6.0;
+    let about_z = |y: &[f64]| 2.0 * y[6].atan2(y[3]);
+    let (mut pointing, mut residual, mut peak, mut d_att, mut d_tip) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for ((t, yf, _), (_, yp, _)) in full.iter().zip(&pert) {
+        let tip = info.tip_deflection(yf);
+        peak = peak.max(tip.abs());
+        if *t > 40.5 {
+            pointing = pointing.max((about_z(yf) - target).abs());
+            residual = residual.max(tip.abs());
+        }
+        d_att = d_att.max(b.attitude_error(yf, yp));
+        d_tip = d_tip.max((tip - info.tip_deflection(yp)).abs());
+    }
+    eprintln!(
+        "slew: final angle {:.9} rad (30° = {target:.9}), pointing error after the pulse {pointing:.3e} \
+         rad, residual tip vibration {residual:.3e} m (peak {peak:.3e} m), perturbation − full: \
+         attitude {d_att:.2e} rad, tip {d_tip:.2e} m",
+        about_z(&full.last().unwrap().1)
+    );
+    assert!(pointing < 2e-5 && residual < 1e-5 && peak > 1e-4);
+    assert!(d_att < 1e-8 && d_tip < 1e-10);
+}

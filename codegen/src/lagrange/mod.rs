@@ -1,4 +1,6 @@
-//! Lagrange's equations and the perturbation split, derived symbolically for a planar body.
+//! Lagrange's equations and the perturbation split, derived symbolically for a planar or a
+//! spatial body (one derivation: [`RigidMotion`] supplies what differs, `hamel` writes the
+//! quasi-coordinate rows once in vector form).
 //!
 //! Nothing here is a transcribed formula: the kinetic energy is the integral of
 //! `½|v_P|²` over the material points, built from the kinematics of one point (THEORY 1.1–1.2)
