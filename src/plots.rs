@@ -8,7 +8,7 @@
 
 use crate::plot::{Chart, Series, write_chart};
 use crate::record::Recorder;
-use quasiflex_runtime::{Body, Scene};
+use quasiflex_runtime::{Body, MotionKind, Scene};
 use std::path::Path;
 
 /// Number of deformed shapes drawn.
@@ -70,7 +70,12 @@ pub fn write_run_plots(
             Chart {
                 title: format!("Tip deflection — {what}"),
                 x_label: "time t (s)".into(),
-                y_label: "tip deflection along body y (m)".into(),
+                y_label: match info.motion {
+                    MotionKind::Planar => "tip deflection along body y (m)".into(),
+                    MotionKind::Spatial => {
+                        "tip deflection, first appendage along its first field's axis (m)".into()
+                    }
+                },
                 log_x: false,
                 log_y: false,
                 series: vec![line("Φ(x_tip) q", rec.series("tip_deflection"))],
@@ -126,15 +131,30 @@ fn shapes_chart(body: &dyn Body, what: &str, rec: &Recorder) -> anyhow::Result<C
         .map(|k| k * (rows.len() - 1) / (SHAPES - 1))
         .collect();
     picks.dedup();
+    // A spatial body tabulates one block of stations per appendage and axis; the drawing is
+    // of the first block (the line whose end is the tip), where the stations run monotonically.
+    let block = 1
+        + info
+            .stations
+            .windows(3)
+            .take_while(|w| (w[1] - w[0]) * (w[2] - w[1]) > 0.0)
+            .count()
+        + 1;
+    let block = block.min(info.stations.len());
+    let stations = &info.stations[..block];
     let defl: Vec<(f64, Vec<f64>)> = picks
         .iter()
-        .map(|&i| (rows[i][0], info.deflection(&rows[i][1..1 + ny])))
+        .map(|&i| {
+            let mut d = info.deflection(&rows[i][1..1 + ny]);
+            d.truncate(block);
+            (rows[i][0], d)
+        })
         .collect();
     let max = defl
         .iter()
         .flat_map(|(_, d)| d.iter().map(|v| v.abs()))
         .fold(0.0, f64::max);
-    let length = info.stations.last().copied().unwrap_or(1.0) - info.stations[0];
+    let length = (stations.last().copied().unwrap_or(1.0) - stations[0]).abs();
     // Exaggerate so that the largest drawn deflection is at most a tenth of the length.
     let factor = if max > 0.0 {
         nice(0.1 * length / max)
@@ -144,8 +164,16 @@ fn shapes_chart(body: &dyn Body, what: &str, rec: &Recorder) -> anyhow::Result<C
     let factor = if factor > 1.0 { factor } else { 1.0 };
     Ok(Chart {
         title: format!("Deflected centre line, body frame, deflection ×{factor:.0e} — {what}"),
-        x_label: "body-frame X (m)".into(),
-        y_label: format!("deflection along body y × {factor:.0e} (m)"),
+        x_label: match info.motion {
+            MotionKind::Planar => "body-frame X (m)".into(),
+            MotionKind::Spatial => "body-frame coordinate along the first appendage (m)".into(),
+        },
+        y_label: match info.motion {
+            MotionKind::Planar => format!("deflection along body y × {factor:.0e} (m)"),
+            MotionKind::Spatial => {
+                format!("deflection along its first field's axis × {factor:.0e} (m)")
+            }
+        },
         log_x: false,
         log_y: false,
         series: defl
@@ -153,7 +181,7 @@ fn shapes_chart(body: &dyn Body, what: &str, rec: &Recorder) -> anyhow::Result<C
             .map(|(t, d)| {
                 line(
                     format!("t = {t:.2} s"),
-                    info.stations
+                    stations
                         .iter()
                         .zip(&d)
                         .map(|(x, v)| (*x, v * factor))

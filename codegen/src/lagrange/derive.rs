@@ -12,7 +12,7 @@ use super::quasi::quasi_form;
 use super::rigid::RigidMotion;
 use super::solve::{first_order_accel, perturbation_rates, schur_solve};
 use super::spatial::{SpatialPointSyms, spatial_quasi_form};
-use super::{PlanarModel, SpatialModel, ids};
+use super::{Form, PlanarModel, SpatialModel, ids};
 use crate::body::{BodyIntegrals, SpatialIntegrals};
 use crate::expr::{Arena, Sym};
 
@@ -79,19 +79,7 @@ pub fn derive_planar(
     let mut quasi = quasi;
     let mut inertial = inertial;
     for form in [&mut quasi, &mut inertial] {
-        for v in [
-            &mut form.mass,
-            &mut form.forcing,
-            &mut form.zero.forcing,
-            &mut form.zero.elastic_load,
-            &mut form.first.damping,
-            &mut form.first.stiffness,
-            &mut form.first.forcing,
-        ] {
-            for e in v.iter_mut() {
-                *e = a.factor(*e);
-            }
-        }
+        factor_for_emission(&mut a, form);
     }
 
     let schur = schur_solve(&mut a, &c.list, &quasi, n);
@@ -138,19 +126,7 @@ pub fn derive_spatial(
     let motion = RigidMotion::Spatial;
     let mut quasi = build_form(&mut a, motion, eqs.syms.clone(), eqs.rows, eqs.kin, eqs.t);
     let energies = expand_energies(&mut a, motion, &quasi, eqs.t, eqs.potential);
-    for v in [
-        &mut quasi.mass,
-        &mut quasi.forcing,
-        &mut quasi.zero.forcing,
-        &mut quasi.zero.elastic_load,
-        &mut quasi.first.damping,
-        &mut quasi.first.stiffness,
-        &mut quasi.first.forcing,
-    ] {
-        for e in v.iter_mut() {
-            *e = a.factor(*e);
-        }
-    }
+    factor_for_emission(&mut a, &mut quasi);
     let momentum_1 = eqs
         .momentum
         .iter()
@@ -174,4 +150,22 @@ pub fn derive_spatial(
         perturbation_rates,
         full_jacobian,
     })
+}
+
+/// Factors what a form emits (grouped sums, fewer multiplications); its residual rows stay
+/// expanded, one monomial per term, for `expand` and the checks.
+fn factor_for_emission(a: &mut Arena, form: &mut Form) {
+    for v in [
+        &mut form.mass,
+        &mut form.forcing,
+        &mut form.zero.forcing,
+        &mut form.zero.elastic_load,
+        &mut form.first.damping,
+        &mut form.first.stiffness,
+        &mut form.first.forcing,
+    ] {
+        for e in v.iter_mut() {
+            *e = a.factor(*e);
+        }
+    }
 }
