@@ -5,6 +5,7 @@
 
 use quasiflex_bodies::REGISTRY;
 use quasiflex_codegen::pipeline::{Source, module_name};
+use quasiflex_codegen::spec::Declared;
 use std::path::Path;
 
 #[test]
@@ -19,8 +20,23 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
     assert!(!files.is_empty());
     let mut want = Vec::new();
     for f in &files {
-        let parsed = Source::read(f).unwrap().parse().unwrap();
+        let source = Source::read(f).unwrap();
         let stem = module_name(f);
+        if let Declared::Spatial(spec) = source.parse_declared().unwrap() {
+            let n: usize = spec
+                .appendages
+                .iter()
+                .flat_map(|a| &a.fields)
+                .map(|fl| fl.family.modes())
+                .sum();
+            want.push((stem.clone(), n, spec.name.clone(), false));
+            for &k in &spec.mode_variants {
+                let n: usize = spec.appendages.iter().map(|a| a.fields.len() * k).sum();
+                want.push((format!("{stem}_n{k}"), n, spec.name.clone(), false));
+            }
+            continue;
+        }
+        let parsed = source.parse().unwrap();
         let own = parsed.spec.fields[0].family.modes();
         let stiff = parsed.spec.stiffening.is_some();
         let mut push = |module: String, k: usize| {
@@ -52,6 +68,7 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
         let i = b.info();
         assert_eq!(i.base, module_name(Path::new(i.source)), "{}", i.name);
         assert_eq!(i.coordinates.len(), i.rigid_coordinates + i.n_modes);
+        assert_eq!(i.velocities.len(), i.rigid_velocities + i.n_modes);
         assert_eq!(i.mode_shapes.len(), i.stations.len() * i.n_modes);
     }
 }

@@ -7,7 +7,7 @@
 use nalgebra::{SMatrix, SVector};
 use quasiflex_bodies::hand::spatial::{self as witness, Load, MassPoint, RigidPart, RotaryElement};
 use quasiflex_bodies::hand::witness::Rng;
-use quasiflex_bodies::{spacecraft, spacecraft_jxy, spacecraft_offset};
+use quasiflex_bodies::{spacecraft, spacecraft_offset};
 use quasiflex_codegen::body::{SpatialIntegrals, SpatialLoadKind};
 use quasiflex_codegen::spec::Declared;
 
@@ -174,10 +174,47 @@ macro_rules! full_vs_witness {
 }
 
 /// Full model = 3-D d'Alembert over the same quadrature points, to 1e-11 (issue 12), on the
-/// spacecraft and its offset (S ≠ 0, Φ̄ ≠ 0, four kinds of load) and J_xy variants.
+/// spacecraft and its offset variant (S ≠ 0, Φ̄ ≠ 0, four kinds of load).
 #[test]
 fn full_model_equals_dalembert() {
     full_vs_witness!(spacecraft, "spacecraft.body");
     full_vs_witness!(spacecraft_offset, "spacecraft_offset.body");
-    full_vs_witness!(spacecraft_jxy, "spacecraft_jxy.body");
+}
+
+/// The J_xy variant (`variants/spacecraft_jxy.body`, not compiled into the registry to keep
+/// the build short): its derived full model, evaluated symbolically (the arena's evaluation
+/// performs the emitted code's operations), = the d'Alembert witness to 1e-11.
+#[test]
+fn symbolic_full_model_of_the_jxy_variant_equals_dalembert() {
+    let b = integrals("variants/spacecraft_jxy.body");
+    assert_eq!(b.hub.as_ref().unwrap().inertia[0][1], 5.0);
+    let names: Vec<String> = b.loads.iter().map(|l| l.name.clone()).collect();
+    let model = quasiflex_codegen::lagrange::derive_spatial(&b, &names).unwrap();
+    let w = witness_body(&b);
+    let a = &model.arena;
+    let q = &model.quasi;
+    let (nx, n) = (q.syms.x.len(), b.n_modes);
+    let mut rng = Rng(0x5ba7_1a1e_0000_0002);
+    let (mut worst_m, mut worst_f) = (0.0f64, 0.0f64);
+    for _ in 0..20 {
+        let (y, x) = random_state(&mut rng, n, 0.05);
+        let u: Vec<f64> = (0..names.len()).map(|_| rng.uniform(-50.0, 50.0)).collect();
+        let mut env = vec![0.0; a.n_syms()];
+        for (s, v) in q.syms.y.iter().zip(&y).chain(q.syms.x.iter().zip(&x)) {
+            env[s.index()] = *v;
+        }
+        for (s, v) in model.load_syms.iter().zip(&u) {
+            env[s.index()] = *v;
+        }
+        for c in &model.consts {
+            env[c.sym.index()] = c.value;
+        }
+        let mm = a.eval_many(&q.mass, &env).unwrap();
+        let f = a.eval_many(&q.forcing, &env).unwrap();
+        worst_m = worst_m.max(rel_diff(&mm, &witness::mass_matrix(&w, &y)));
+        worst_f = worst_f.max(rel_diff(&f, &witness::forcing(&w, &y, &x, &u)));
+        assert_eq!(mm.len(), nx * nx);
+    }
+    eprintln!("spacecraft_jxy (symbolic): |M − M_w| = {worst_m:.1e}, |f − f_w| = {worst_f:.1e}");
+    assert!(worst_m < 1e-11 && worst_f < 1e-11);
 }

@@ -266,7 +266,7 @@ pub fn parse_body(path: &Path, source: &str) -> Result<BodySpec, SourceError> {
                 source,
                 at,
                 format!(
-                    "body `{}` is spatial (`motion: spatial;`); `parse_body` reads planar                      bodies only, read it with `dsl::parse_declared`",
+                    "body `{}` is spatial (`motion: spatial;`); `parse_body` reads planar bodies only; read it with `dsl::parse_declared`",
                     spec.name
                 ),
             ))

@@ -265,15 +265,10 @@ pub(super) fn spatial_quasi_form(
     let rxp = cross(a, &rv, &pi);
     let chb = mat_vec(a, &cm, &hb);
     let ho = add(a, &rxp, &chb);
+    // Kept as products (C times the body-frame momenta): expanded, the quaternion's quadratic
+    // entries multiply every term and the emitted function triples in size.
     let mut momentum: Vec<Id> = pi.to_vec();
     momentum.extend_from_slice(&ho);
-    let momentum = momentum
-        .into_iter()
-        .map(|m| {
-            let ex = a.expand(m);
-            a.factor(ex)
-        })
-        .collect();
 
     Ok(SpatialQuasi {
         syms,
