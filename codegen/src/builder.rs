@@ -403,12 +403,16 @@ pub fn generate_with_modes(
     source: &str,
     modes: Option<usize>,
 ) -> Result<(String, OpCount), BuildError> {
-    let e = Source::new(path, source)
-        .parse()?
-        .with_modes(modes)
-        .integrate()?
-        .derive()?
-        .emit()?;
+    let source = Source::new(path, source);
+    let e = match source.parse_declared()? {
+        Declared::Spatial(spec) => crate::pipeline::derive_spatial(source, spec, modes)?.emit()?,
+        Declared::Planar(_) => source
+            .parse()?
+            .with_modes(modes)
+            .integrate()?
+            .derive()?
+            .emit()?,
+    };
     Ok((e.code, e.ops))
 }
 

@@ -13,7 +13,7 @@ fn shipped(name: &str) -> (String, String) {
 
 #[test]
 fn generation_is_deterministic_byte_for_byte() {
-    for name in ["planar_beam", "planar_beam_end"] {
+    for name in ["planar_beam", "planar_beam_end", "spinner", "spacecraft"] {
         let (_, a) = shipped(name);
         let (_, b) = shipped(name);
         assert_eq!(a, b, "{name}");
@@ -33,7 +33,7 @@ fn generation_is_deterministic_byte_for_byte() {
 /// (`INSTA_UPDATE=always cargo test -p quasiflex-codegen --test generate` rewrites them).
 #[test]
 fn generated_code_snapshots() {
-    for name in ["planar_beam", "planar_beam_end"] {
+    for name in ["planar_beam", "planar_beam_end", "spinner"] {
         let (_, code) = shipped(name);
         insta::assert_snapshot!(name, code);
     }
