@@ -45,7 +45,11 @@ fn describe_spatial(d: &pipeline::SpatialDerived) -> String {
         a.display(q.kinetic_energy)
     );
     for (k, (&x, &r)) in q.syms.x.iter().zip(&q.residual).enumerate() {
-        s.push_str(&format!("\nrow {k} ({}): {} = 0\n", a.sym_name(x), a.display(r)));
+        s.push_str(&format!(
+            "\nrow {k} ({}): {} = 0\n",
+            a.sym_name(x),
+            a.display(r)
+        ));
     }
     s
 }
