@@ -8,7 +8,8 @@
 //! shipped modules do.
 //!
 //! `generate_source`: the shipped `.body` files through the public pipeline (parse, quadrature
-//! of the integrals, derivation of both forms with the perturbation split, emission).
+//! of the integrals, derivation of both forms with the perturbation split, emission);
+//! `generate_spacecraft` the same for the spatial spacecraft.
 //!
 //! Before divan runs, `main` builds every n once, checks the derived equations against THEORY
 //! (S2) and (T3) numerically, and prints the emitted operation count and a per-phase time split.
@@ -459,6 +460,19 @@ fn bodies_dir() -> std::path::PathBuf {
 #[divan::bench(args = ["planar_beam.body", "planar_beam_end.body"])]
 fn generate_source(bencher: Bencher, file: &str) {
     let path = bodies_dir().join(file);
+    let source = std::fs::read_to_string(&path).expect("read body");
+    bencher.bench(|| {
+        quasiflex_codegen::generate_source(&path, divan::black_box(&source))
+            .expect("generate")
+            .0
+    });
+}
+
+/// The spacecraft of issue 12 (18 elastic coordinates, spatial): the whole pipeline, whose
+/// target is under 1 s. Few samples: one run takes most of a second.
+#[divan::bench(sample_count = 10, sample_size = 1)]
+fn generate_spacecraft(bencher: Bencher) {
+    let path = bodies_dir().join("spacecraft.body");
     let source = std::fs::read_to_string(&path).expect("read body");
     bencher.bench(|| {
         quasiflex_codegen::generate_source(&path, divan::black_box(&source))
