@@ -189,17 +189,6 @@ pub fn emit_spatial_glue(
         /// The perturbation model as an ODE, state `[y0; x0; y1; x1]`.
         pub type PerturbationOde<L> = #rt::PerturbationOde<#ty, #ty, L, 7, 6, #ny1_l, #nx1_l, #np_l>;
 
-        /// `e / |e|` in place; returns `| |e| − 1 |` before.
-        fn normalise_quaternion(e: &mut [f64]) -> f64 {
-            let norm = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]).sqrt();
-            if norm > 0.0 && norm.is_finite() {
-                for v in e.iter_mut() {
-                    *v /= norm;
-                }
-            }
-            (norm - 1.0).abs()
-        }
-
         impl #rt::FullModel<#ny_l, #nx_l> for #ty {
             fn kinematics(&self, y: &#sv<f64, #ny_l>, x: &#sv<f64, #nx_l>, ydot: &mut #sv<f64, #ny_l>) {
                 full_kinematics(y, x, ydot);
@@ -236,7 +225,7 @@ pub fn emit_spatial_glue(
                 #rt::Momentum { linear: [out[0], out[1], out[2]], angular: [out[3], out[4], out[5]] }
             }
             fn project(&self, y: &mut #sv<f64, #ny_l>) -> f64 {
-                normalise_quaternion(&mut y.as_mut_slice()[3..7])
+                #rt::attitude::quat_normalise(&mut y.as_mut_slice()[3..7])
             }
         }
 
@@ -252,7 +241,7 @@ pub fn emit_spatial_glue(
                 zero_forcing(y0, x0, u, f0);
             }
             fn project(&self, y0: &mut #sv<f64, 7>) -> f64 {
-                normalise_quaternion(&mut y0.as_mut_slice()[3..7])
+                #rt::attitude::quat_normalise(&mut y0.as_mut_slice()[3..7])
             }
         }
 
@@ -298,20 +287,11 @@ pub fn emit_spatial_glue(
                 for k in 0..3 {
                     y[k] = y0[k] + y1[k];
                 }
-                let (p0, p1, p2) = (y1[3], y1[4], y1[5]);
-                let angle = (p0 * p0 + p1 * p1 + p2 * p2).sqrt();
-                // exp(π/2) = (cos |π|/2, sin(|π|/2) π/|π|), its small-angle limit (1, π/2).
-                let (c, s) = if angle > 1e-8 {
-                    ((0.5 * angle).cos(), (0.5 * angle).sin() / angle)
-                } else {
-                    (1.0 - angle * angle / 8.0, 0.5 - angle * angle / 48.0)
-                };
-                let d = [c, s * p0, s * p1, s * p2];
-                let e = [y0[3], y0[4], y0[5], y0[6]];
-                y[3] = e[0] * d[0] - e[1] * d[1] - e[2] * d[2] - e[3] * d[3];
-                y[4] = e[0] * d[1] + e[1] * d[0] + e[2] * d[3] - e[3] * d[2];
-                y[5] = e[0] * d[2] - e[1] * d[3] + e[2] * d[0] + e[3] * d[1];
-                y[6] = e[0] * d[3] + e[1] * d[2] - e[2] * d[1] + e[3] * d[0];
+                let e = #rt::attitude::small_rotation_compose(
+                    &[y0[3], y0[4], y0[5], y0[6]],
+                    &[y1[3], y1[4], y1[5]],
+                );
+                y.as_mut_slice()[3..7].copy_from_slice(&e);
                 for k in 0..#n_l {
                     y[7 + k] = y1[6 + k];
                 }
