@@ -468,6 +468,19 @@ fn generate_source(bencher: Bencher, file: &str) {
     });
 }
 
+/// The real pipeline (`generate_with_modes`: parse, integrals, both forms, the perturbation
+/// split, factoring, the structured solves, emission) on `planar_beam.body` with n modes.
+#[divan::bench(args = [16, 32, 64], sample_count = 10, sample_size = 1)]
+fn generate_planar_beam(bencher: Bencher, n: usize) {
+    let path = bodies_dir().join("planar_beam.body");
+    let source = std::fs::read_to_string(&path).expect("read body");
+    bencher.bench(|| {
+        quasiflex_codegen::generate_with_modes(&path, divan::black_box(&source), Some(n))
+            .expect("generate")
+            .0
+    });
+}
+
 /// The spacecraft of issue 12 (18 elastic coordinates, spatial): the whole pipeline, whose
 /// target is under 1 s. Few samples: one run takes most of a second.
 #[divan::bench(sample_count = 10, sample_size = 1)]

@@ -335,15 +335,14 @@ impl<'a> FnEmitter<'a> {
         // Entries are state-free (numbers, named body constants and arithmetic, no calls:
         // the compiler can evaluate them in a `const`) or state-dependent; only the latter are
         // computed in the body, so only they are roots.
+        let state_free = self.state_free_nodes();
         let mut free_masks: Vec<Vec<bool>> = Vec::new();
         let mut roots = Vec::new();
         for o in &self.spec.outputs {
             let mask: Vec<bool> = o
                 .entries
                 .iter()
-                .map(|&e| {
-                    matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_)) && self.state_free(e)
-                })
+                .map(|&e| matches!(o.shape, Shape::Matrix(..) | Shape::Vector(_)) && state_free[&e])
                 .collect();
             roots.extend(
                 o.entries
@@ -378,16 +377,17 @@ impl<'a> FnEmitter<'a> {
         // Arguments: bind the components that are used.
         let mut params = Vec::new();
         let mut body = Vec::new();
-        let used: std::collections::HashSet<Id> = order.iter().copied().collect();
+        let sym_nodes: HashMap<Sym, Id> = order
+            .iter()
+            .filter_map(|&id| match a.node(id) {
+                Node::Sym(s) => Some((*s, id)),
+                _ => None,
+            })
+            .collect();
         for arg in &self.spec.args {
             let an = format_ident!("{}", arg.name);
             let ty = shape_type(arg.shape);
-            let any_used = arg.syms.iter().flatten().any(|&s| {
-                // Symbols are interned nodes; look them up without creating any.
-                order
-                    .iter()
-                    .any(|&id| matches!(a.node(id), Node::Sym(t) if *t == s))
-            });
+            let any_used = arg.syms.iter().flatten().any(|s| sym_nodes.contains_key(s));
             let an_used = if any_used {
                 an.clone()
             } else {
@@ -399,15 +399,9 @@ impl<'a> FnEmitter<'a> {
             });
             for (k, s) in arg.syms.iter().enumerate() {
                 let Some(s) = s else { continue };
-                let Some(&id) = order
-                    .iter()
-                    .find(|&&id| matches!(a.node(id), Node::Sym(t) if t == s))
-                else {
+                let Some(&id) = sym_nodes.get(s) else {
                     continue;
                 };
-                if !used.contains(&id) {
-                    continue;
-                }
                 let local = format_ident!("{}", a.sym_name(*s));
                 let k = usize_lit(k);
                 body.push(match arg.shape {
@@ -553,14 +547,27 @@ impl<'a> FnEmitter<'a> {
         })
     }
 
-    /// Whether `e` can be evaluated by the compiler: no calls, only constant symbols.
-    fn state_free(&self, e: Id) -> bool {
+    /// For every node under the outputs, whether the compiler can evaluate it: no calls, only
+    /// constant symbols. One pass over the shared DAG (children precede parents in `reachable`).
+    fn state_free_nodes(&self) -> HashMap<Id, bool> {
         let a = self.arena;
-        a.reachable(&[e]).iter().all(|&id| match a.node(id) {
-            Node::Call(..) => false,
-            Node::Sym(s) => self.const_paths.contains_key(s),
-            _ => true,
-        })
+        let entries: Vec<Id> = self
+            .spec
+            .outputs
+            .iter()
+            .flat_map(|o| o.entries.iter().copied())
+            .collect();
+        let mut free: HashMap<Id, bool> = HashMap::new();
+        for id in a.reachable(&entries) {
+            let node = a.node(id);
+            let here = match node {
+                Node::Call(..) => false,
+                Node::Sym(s) => self.const_paths.contains_key(s),
+                _ => node.children().iter().all(|c| free[c]),
+            };
+            free.insert(id, here);
+        }
+        free
     }
 
     fn unbound(&self, s: Sym) -> EmitError {

@@ -27,19 +27,22 @@ impl Arena {
 
     /// All nodes reachable from `roots`, ascending (a topological order).
     pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
-        let mut seen = vec![false; self.nodes.len()];
+        // A bitset and a sort of what was visited: the cost follows the subgraph, not the
+        // arena (callers ask for small subgraphs of large arenas many times).
+        let mut seen = vec![0u64; self.nodes.len().div_ceil(64)];
+        let mut out = Vec::new();
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(id) = stack.pop() {
-            if std::mem::replace(&mut seen[id.index()], true) {
+            let (w, bit) = (id.index() / 64, 1u64 << (id.index() % 64));
+            if seen[w] & bit != 0 {
                 continue;
             }
+            seen[w] |= bit;
+            out.push(id);
             stack.extend_from_slice(self.node(id).children());
         }
-        seen.iter()
-            .enumerate()
-            .filter(|(_, s)| **s)
-            .map(|(i, _)| Id(i as u32))
-            .collect()
+        out.sort_unstable();
+        out
     }
 
     /// Number of distinct nodes reachable from `roots` (the size of the shared DAG).

@@ -15,17 +15,15 @@ fn constant_matrix(a: &Arena, consts: &[BodyConst], m: &[Id], n: usize) -> Optio
         env[c.sym.index()] = c.value;
         is_const[c.sym.index()] = true;
     }
-    let mut out = vec![vec![0.0; n]; n];
-    for (r, row) in out.iter_mut().enumerate() {
-        for (c, slot) in row.iter_mut().enumerate() {
-            let e = m[r * n + c];
-            if !a.free_syms(e).iter().all(|s| is_const[s.index()]) {
-                return None;
-            }
-            *slot = a.eval(e, &env).ok()?;
-        }
+    let entries = &m[..n * n];
+    if !entries
+        .iter()
+        .all(|&e| a.free_syms(e).iter().all(|s| is_const[s.index()]))
+    {
+        return None;
     }
-    Some(out)
+    let values = a.eval_many(entries, &env).ok()?;
+    Some(values.chunks(n).map(<[f64]>::to_vec).collect())
 }
 
 /// See [`super::PlanarModel::perturbation_rates`].
