@@ -5,8 +5,13 @@
 //! hash-consing has already found the sharing), structural zeros are never written except
 //! by starting from zeros or from a `const` of the output's state-free entries (all-constant
 //! matrices are just that `const`), and literals print with
-//! exact round trip. The file is assembled with `quote`, formatted with `prettyplease`, and
-//! is deterministic byte for byte: every order comes from node ids or declaration order.
+//! exact round trip. Signatures and hand-written items are assembled with `quote`; the
+//! expression trees (most of a file's bytes) are built as `syn` nodes directly (`ast`), so
+//! they are not tokenised only to be parsed again before `prettyplease` formats the file. The
+//! output is deterministic byte for byte: every order comes from node ids or declaration
+//! order.
+
+mod ast;
 
 use crate::expr::{Arena, Id, Node, Sym};
 use proc_macro2::{Ident, Literal, TokenStream};
@@ -14,6 +19,7 @@ use quote::{format_ident, quote};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 use std::str::FromStr;
+use syn::Expr;
 
 /// Why emission failed (all are generator bugs or degenerate input, never user syntax).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -115,23 +121,36 @@ impl fmt::Display for OpCount {
     }
 }
 
+/// One item of the file: hand-assembled tokens (parsed when the file is rendered) or an item
+/// already built as a tree (the emitted functions and their constants).
+enum Piece {
+    Tokens(TokenStream),
+    Built(Box<syn::Item>),
+}
+
 /// A generated Rust file under construction.
 #[derive(Default)]
 pub struct RustModule {
     header: Vec<String>,
-    items: Vec<TokenStream>,
-    /// How body constants are spelled in code (`PHI_BAR[2]`).
-    const_paths: BTreeMap<Sym, TokenStream>,
+    items: Vec<Piece>,
+    /// How body constants are spelled in code (`PHI_BAR[2]`), as parsed expressions.
+    const_paths: BTreeMap<Sym, Result<Expr, String>>,
     ops: Vec<(String, OpCount)>,
 }
 
 /// A float literal that round-trips exactly (`{:?}` is the shortest exact form; it uses an
 /// exponent for very large or small magnitudes instead of hundreds of digits).
 pub fn float_lit(x: f64) -> Result<TokenStream, f64> {
+    let lit = float_literal(x.abs()).ok_or(x)?;
+    Ok(if x < 0.0 { quote!(-#lit) } else { quote!(#lit) })
+}
+
+/// The literal of a finite non-negative `x` (see [`float_lit`]).
+fn float_literal(x: f64) -> Option<Literal> {
     if !x.is_finite() {
-        return Err(x);
+        return None;
     }
-    let mut s = format!("{:?}", x.abs());
+    let mut s = format!("{x:?}");
     if !s.contains('.') && !s.contains('e') {
         s.push_str(".0");
     }
@@ -140,8 +159,7 @@ pub fn float_lit(x: f64) -> Result<TokenStream, f64> {
         let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
         s = format!("{m}.0e{e}");
     }
-    let lit = Literal::from_str(&s).map_err(|_| x)?;
-    Ok(if x < 0.0 { quote!(-#lit) } else { quote!(#lit) })
+    Literal::from_str(&s).ok()
 }
 
 /// [`float_lit`] of every value, for the constant `name` (named in the error).
@@ -201,12 +219,17 @@ impl RustModule {
 
     /// Declares how a constant symbol is written in emitted code.
     pub fn bind_const(&mut self, s: Sym, path: TokenStream) {
-        self.const_paths.insert(s, path);
+        let parsed = match ast::indexed_name(&path) {
+            Some(e) => Ok(e),
+            None => syn::parse2::<Expr>(path.clone())
+                .map_err(|e| format!("constant path `{path}`: {e}")),
+        };
+        self.const_paths.insert(s, parsed);
     }
 
     /// Adds hand-assembled items (constants, trait impls).
     pub fn item(&mut self, t: TokenStream) {
-        self.items.push(t);
+        self.items.push(Piece::Tokens(t));
     }
 
     /// `pub const NAME: f64 = value;` with a doc line.
@@ -216,8 +239,9 @@ impl RustModule {
             function: name.into(),
             value,
         })?;
-        self.items
-            .push(quote! { #[doc = #doc] pub const #id: f64 = #v; });
+        self.items.push(Piece::Tokens(
+            quote! { #[doc = #doc] pub const #id: f64 = #v; },
+        ));
         Ok(())
     }
 
@@ -225,10 +249,11 @@ impl RustModule {
     pub fn const_array(&mut self, name: &str, values: &[f64], doc: &str) -> Result<(), EmitError> {
         let id = format_ident!("{}", name);
         let n = usize_lit(values.len());
-        let vs = float_lits(name, values)?;
-        self.items
-            .push(quote! { #[doc = #doc] pub const #id: [f64; #n] = [#(#vs),*]; });
-        Ok(())
+        let value = array(float_exprs(name, values)?);
+        self.const_item(
+            quote! { #[doc = #doc] pub const #id: [f64; #n] = 0.0; },
+            value,
+        )
     }
 
     /// `pub const NAME: [[f64; C]; R] = [...];` (row-major, as one reads a matrix).
@@ -241,13 +266,23 @@ impl RustModule {
         let id = format_ident!("{}", name);
         let r = usize_lit(rows.len());
         let c = usize_lit(rows.first().map_or(0, |x| x.len()));
-        let mut rs = Vec::new();
-        for row in rows {
-            let vs = float_lits(name, row)?;
-            rs.push(quote!([#(#vs),*]));
-        }
+        let rs = rows
+            .iter()
+            .map(|row| Ok(array(float_exprs(name, row)?)))
+            .collect::<Result<Vec<_>, EmitError>>()?;
+        self.const_item(
+            quote! { #[doc = #doc] pub const #id: [[f64; #c]; #r] = 0.0; },
+            array(rs),
+        )
+    }
+
+    /// The `const` item of `template` (whose value is a placeholder) with `value`: large
+    /// tables are built as trees rather than tokens to be parsed again.
+    fn const_item(&mut self, template: TokenStream, value: Expr) -> Result<(), EmitError> {
+        let mut item: syn::ItemConst = parse(template)?;
+        *item.expr = value;
         self.items
-            .push(quote! { #[doc = #doc] pub const #id: [[f64; #c]; #r] = [#(#rs),*]; });
+            .push(Piece::Built(Box::new(syn::Item::Const(item))));
         Ok(())
     }
 
@@ -279,17 +314,31 @@ impl RustModule {
             }
         }
         let mut em = FnEmitter::new(arena, spec, &self.const_paths);
-        let tokens = em.emit(&mut self.items)?;
-        self.items.push(tokens);
+        let item = em.emit(&mut self.items)?;
+        self.items.push(Piece::Built(Box::new(item)));
         self.ops.push((spec.name.clone(), em.ops));
         Ok(em.ops)
     }
 
-    /// The formatted file.
-    pub fn render(&self) -> Result<String, EmitError> {
-        let items = &self.items;
-        let file: syn::File =
-            syn::parse2(quote!(#(#items)*)).map_err(|e| EmitError::Syntax(e.to_string()))?;
+    /// The formatted file. Takes the items: render a module once.
+    pub fn render(&mut self) -> Result<String, EmitError> {
+        let mut items = Vec::with_capacity(self.items.len());
+        for piece in std::mem::take(&mut self.items) {
+            match piece {
+                Piece::Tokens(t) => {
+                    let file: syn::File =
+                        syn::parse2(t).map_err(|e| EmitError::Syntax(e.to_string()))?;
+                    items.extend(file.items);
+                }
+                Piece::Built(item) => items.push(*item),
+            }
+        }
+        let file = syn::File {
+            shebang: None,
+            frontmatter: None,
+            attrs: Vec::new(),
+            items,
+        };
         let mut out = String::new();
         for h in &self.header {
             out.push_str("// ");
@@ -306,7 +355,7 @@ impl RustModule {
 struct FnEmitter<'a> {
     arena: &'a Arena,
     spec: &'a FnSpec,
-    const_paths: &'a BTreeMap<Sym, TokenStream>,
+    const_paths: &'a BTreeMap<Sym, Result<Expr, String>>,
     /// Nodes bound to a local name (`let`s and argument components).
     names: HashMap<Id, Ident>,
     ops: OpCount,
@@ -316,7 +365,7 @@ impl<'a> FnEmitter<'a> {
     fn new(
         arena: &'a Arena,
         spec: &'a FnSpec,
-        const_paths: &'a BTreeMap<Sym, TokenStream>,
+        const_paths: &'a BTreeMap<Sym, Result<Expr, String>>,
     ) -> Self {
         FnEmitter {
             arena,
@@ -327,7 +376,7 @@ impl<'a> FnEmitter<'a> {
         }
     }
 
-    fn emit(&mut self, items: &mut Vec<TokenStream>) -> Result<TokenStream, EmitError> {
+    fn emit(&mut self, items: &mut Vec<Piece>) -> Result<syn::Item, EmitError> {
         let a = self.arena;
         let fname = format_ident!("{}", self.spec.name);
         let doc = &self.spec.doc;
@@ -404,10 +453,10 @@ impl<'a> FnEmitter<'a> {
                 };
                 let local = format_ident!("{}", a.sym_name(*s));
                 let k = usize_lit(k);
-                body.push(match arg.shape {
+                body.push(stmt(match arg.shape {
                     Shape::Scalar => quote!(let #local = #an;),
                     _ => quote!(let #local = #an[#k];),
-                });
+                })?);
                 self.names.insert(id, local);
             }
         }
@@ -421,7 +470,14 @@ impl<'a> FnEmitter<'a> {
                 let rhs = self.expr(id, 0)?;
                 let name = format_ident!("t{}", n_lets);
                 n_lets += 1;
-                body.push(quote!(let #name = #rhs;));
+                let mut local = stmt(quote!(let #name = 0.0;))?;
+                if let syn::Stmt::Local(syn::Local {
+                    init: Some(init), ..
+                }) = &mut local
+                {
+                    *init.expr = rhs;
+                }
+                body.push(local);
                 self.names.insert(id, name);
             }
         }
@@ -470,10 +526,10 @@ impl<'a> FnEmitter<'a> {
                                     self.names = saved;
                                     col.push(e?);
                                 } else {
-                                    col.push(quote!(0.0));
+                                    col.push(ast::lit(Literal::f64_unsuffixed(0.0)));
                                 }
                             }
-                            columns.push(quote!([#(#col),*]));
+                            columns.push(array(col));
                         }
                         let tpath = shape_path(o.shape);
                         let cdoc = if all_free {
@@ -487,14 +543,19 @@ impl<'a> FnEmitter<'a> {
                                 o.name, self.spec.name
                             )
                         };
-                        items.push(quote! {
+                        let mut item: syn::ItemConst = parse(quote! {
                             #[doc = #cdoc]
-                            pub const #cname: #ty = #tpath::from_array_storage(::quasiflex_runtime::nalgebra::ArrayStorage([#(#columns),*]));
-                        });
-                        body.push(quote!(*#on = #cname;));
+                            pub const #cname: #ty = 0.0;
+                        })?;
+                        let storage: Expr =
+                            parse(quote!(::quasiflex_runtime::nalgebra::ArrayStorage))?;
+                        let from: Expr = parse(quote!(#tpath::from_array_storage))?;
+                        *item.expr = call(from, vec![call(storage, vec![array(columns)])]);
+                        items.push(Piece::Built(Box::new(syn::Item::Const(item))));
+                        body.push(stmt(quote!(*#on = #cname;))?);
                     } else if o.entries.iter().any(|&e| a.is_zero(e)) {
                         let tpath = shape_path(o.shape);
-                        body.push(quote!(*#on = #tpath::zeros();));
+                        body.push(stmt(quote!(*#on = #tpath::zeros();))?);
                     }
                     for (k, &e) in o.entries.iter().enumerate() {
                         if mask[k] || a.is_zero(e) {
@@ -511,7 +572,11 @@ impl<'a> FnEmitter<'a> {
                                 quote!(#k)
                             }
                         };
-                        body.push(quote!(#on[#idx] = #v;));
+                        let mut assign = stmt(quote!(#on[#idx] = 0.0;))?;
+                        if let syn::Stmt::Expr(Expr::Assign(x), _) = &mut assign {
+                            *x.right = v;
+                        }
+                        body.push(assign);
                     }
                 }
                 Shape::Slice(_) => {
@@ -529,22 +594,23 @@ impl<'a> FnEmitter<'a> {
         } else {
             quote!()
         };
-        let tail = ret.unwrap_or_default();
+        if let Some(tail) = ret {
+            body.push(syn::Stmt::Expr(tail, None));
+        }
         // Inputs and outputs are all parameters; Clippy's default limit is 7.
         let allow = if params.len() > 7 {
             quote!(#[allow(clippy::too_many_arguments)])
         } else {
             quote!()
         };
-        Ok(quote! {
+        let mut f: syn::ItemFn = parse(quote! {
             #[doc = #doc]
             #[inline]
             #allow
-            pub fn #fname(#(#params),*) #sig_ret {
-                #(#body)*
-                #tail
-            }
-        })
+            pub fn #fname(#(#params),*) #sig_ret {}
+        })?;
+        f.block.stmts = body;
+        Ok(syn::Item::Fn(f))
     }
 
     /// For every node under the outputs, whether the compiler can evaluate it: no calls, only
@@ -577,54 +643,54 @@ impl<'a> FnEmitter<'a> {
         }
     }
 
-    fn lit(&self, x: f64) -> Result<TokenStream, EmitError> {
-        float_lit(x).map_err(|value| EmitError::NonFinite {
+    fn lit(&self, x: f64) -> Result<Expr, EmitError> {
+        float_expr(x).map_err(|value| EmitError::NonFinite {
             function: self.spec.name.clone(),
             value,
         })
     }
 
     /// An atom: a bound name, a constant path, or a parenthesised expression.
-    fn atom(&mut self, id: Id) -> Result<TokenStream, EmitError> {
+    fn atom(&mut self, id: Id) -> Result<Expr, EmitError> {
         self.expr(id, 2)
     }
 
-    /// Tokens for `id` in a context of precedence `ctx` (0 sum, 1 product, 2 atom/receiver).
-    fn expr(&mut self, id: Id, ctx: u8) -> Result<TokenStream, EmitError> {
+    /// The tree of `id` in a context of precedence `ctx` (0 sum, 1 product, 2 atom/receiver).
+    fn expr(&mut self, id: Id, ctx: u8) -> Result<Expr, EmitError> {
         if let Some(n) = self.names.get(&id) {
-            return Ok(quote!(#n));
+            return Ok(ast::name(n));
         }
         let a = self.arena;
         match a.node(id) {
             Node::Const(b) => {
                 let x = f64::from_bits(*b);
                 let l = self.lit(x)?;
-                Ok(if x < 0.0 && ctx > 0 { quote!((#l)) } else { l })
+                Ok(if x < 0.0 && ctx > 0 { ast::paren(l) } else { l })
             }
             Node::Sym(s) => match self.const_paths.get(s) {
-                Some(p) => Ok(p.clone()),
+                Some(Ok(p)) => Ok(p.clone()),
+                Some(Err(e)) => Err(EmitError::Syntax(e.clone())),
                 None => Err(self.unbound(*s)),
             },
             Node::Add(xs) => {
-                let mut t = TokenStream::new();
-                for (k, &x) in xs.iter().enumerate() {
+                let mut t: Option<Expr> = None;
+                for &x in xs.iter() {
                     let (neg, mag) = self.split_sign(x);
                     let term = match mag {
                         Some(m) => self.product(m.0, &m.1, 1)?,
                         None => self.expr(x, 1)?,
                     };
-                    if k == 0 {
-                        t.extend(if neg { quote!(-#term) } else { term });
-                    } else {
-                        self.ops.adds += 1;
-                        t.extend(if neg {
-                            quote!(- #term)
-                        } else {
-                            quote!(+ #term)
-                        });
-                    }
+                    t = Some(match t {
+                        None if neg => ast::neg(term),
+                        None => term,
+                        Some(acc) => {
+                            self.ops.adds += 1;
+                            ast::binary(acc, if neg { ast::sub() } else { ast::add() }, term)
+                        }
+                    });
                 }
-                Ok(if ctx > 0 { quote!((#t)) } else { t })
+                let t = t.unwrap_or_else(|| ast::lit(Literal::f64_unsuffixed(0.0)));
+                Ok(if ctx > 0 { ast::paren(t) } else { t })
             }
             Node::Mul(xs) => {
                 let (c, rest) = match a.as_const(xs[0]) {
@@ -632,15 +698,10 @@ impl<'a> FnEmitter<'a> {
                     None => (1.0, xs.to_vec()),
                 };
                 if c < 0.0 {
-                    let inner = self.product(-c, &rest, 1)?;
-                    Ok(if ctx > 0 {
-                        quote!((-#inner))
-                    } else {
-                        quote!(-#inner)
-                    })
+                    let inner = ast::neg(self.product(-c, &rest, 1)?);
+                    Ok(if ctx > 0 { ast::paren(inner) } else { inner })
                 } else {
-                    let inner = self.product(c, &rest, ctx)?;
-                    Ok(inner)
+                    self.product(c, &rest, ctx)
                 }
             }
             Node::Pow(b, k) => {
@@ -648,23 +709,22 @@ impl<'a> FnEmitter<'a> {
                 if k < 0 {
                     let den = self.power(*b, -k, 2)?;
                     self.ops.divs += 1;
-                    let t = quote!(1.0 / #den);
-                    return Ok(if ctx > 0 { quote!((#t)) } else { t });
+                    let t = ast::binary(one(), ast::div(), den);
+                    return Ok(if ctx > 0 { ast::paren(t) } else { t });
                 }
                 self.power(*b, k, ctx)
             }
             Node::Call(f, x) => {
                 let recv = self.atom(*x)?;
-                let m = format_ident!("{}", f.name());
                 self.ops.calls += 1;
-                Ok(quote!(#recv.#m()))
+                Ok(ast::method(recv, format_ident!("{}", f.name()), Vec::new()))
             }
         }
     }
 
     /// `b^k` for `k ≥ 1`: products for squares and cubes (the base is a `let` or a leaf then,
     /// see the use counts), `powi` beyond.
-    fn power(&mut self, b: Id, k: i32, ctx: u8) -> Result<TokenStream, EmitError> {
+    fn power(&mut self, b: Id, k: i32, ctx: u8) -> Result<Expr, EmitError> {
         let base = self.atom(b)?;
         if k == 1 {
             return Ok(base);
@@ -673,13 +733,16 @@ impl<'a> FnEmitter<'a> {
             self.ops.muls += (k - 1) as usize;
             let mut t = base.clone();
             for _ in 1..k {
-                t = quote!(#t * #base);
+                t = ast::binary(t, ast::mul(), base.clone());
             }
-            return Ok(if ctx > 1 { quote!((#t)) } else { t });
+            return Ok(if ctx > 1 { ast::paren(t) } else { t });
         }
-        let kl = Literal::i32_unsuffixed(k);
         self.ops.calls += 1;
-        Ok(quote!(#base.powi(#kl)))
+        Ok(ast::method(
+            base,
+            format_ident!("powi"),
+            vec![ast::lit(Literal::i32_unsuffixed(k))],
+        ))
     }
 
     /// `(true, Some((|c|, factors)))` for a product with a negative coefficient or a negative
@@ -702,7 +765,7 @@ impl<'a> FnEmitter<'a> {
     }
 
     /// `c * f1 * f2 / (d1 * d2)` for a non-negative `c`.
-    fn product(&mut self, c: f64, factors: &[Id], ctx: u8) -> Result<TokenStream, EmitError> {
+    fn product(&mut self, c: f64, factors: &[Id], ctx: u8) -> Result<Expr, EmitError> {
         let a = self.arena;
         let mut num = Vec::new();
         let mut den = Vec::new();
@@ -718,31 +781,78 @@ impl<'a> FnEmitter<'a> {
             }
         }
         if num.is_empty() {
-            num.push(quote!(1.0));
+            num.push(one());
         }
         self.ops.muls += num.len().saturating_sub(1) + den.len().saturating_sub(1);
         let mut it = num.into_iter();
-        let mut t = it.next().unwrap_or_default();
+        let mut t = it.next().unwrap_or_else(one);
         for n in it {
-            t = quote!(#t * #n);
+            t = ast::binary(t, ast::mul(), n);
         }
         if !den.is_empty() {
             self.ops.divs += 1;
-            let d = if den.len() == 1 {
-                den.pop().unwrap_or_default()
-            } else {
-                let mut it = den.into_iter();
-                let mut d = it.next().unwrap_or_default();
-                for n in it {
-                    d = quote!(#d * #n);
-                }
-                quote!((#d))
-            };
-            t = quote!(#t / #d);
+            let mut it = den.into_iter();
+            let mut d = it.next().unwrap_or_else(one);
+            let several = it.len() > 0;
+            for n in it {
+                d = ast::binary(d, ast::mul(), n);
+            }
+            if several {
+                d = ast::paren(d);
+            }
+            t = ast::binary(t, ast::div(), d);
         }
         let multi = factors.len() + usize::from(c != 1.0) > 1;
-        Ok(if ctx > 1 && multi { quote!((#t)) } else { t })
+        Ok(if ctx > 1 && multi { ast::paren(t) } else { t })
     }
+}
+
+fn one() -> Expr {
+    ast::lit(Literal::f64_unsuffixed(1.0))
+}
+
+/// [`float_expr`] of every value, for the constant `name` (named in the error).
+fn float_exprs(name: &str, values: &[f64]) -> Result<Vec<Expr>, EmitError> {
+    values
+        .iter()
+        .map(|&v| float_expr(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|value| EmitError::NonFinite {
+            function: name.into(),
+            value,
+        })
+}
+
+/// [`float_lit`] as an expression tree.
+fn float_expr(x: f64) -> Result<Expr, f64> {
+    let l = float_literal(x.abs()).ok_or(x)?;
+    let e = ast::lit(l);
+    Ok(if x < 0.0 { ast::neg(e) } else { e })
+}
+
+fn parse<T: syn::parse::Parse>(t: TokenStream) -> Result<T, EmitError> {
+    syn::parse2(t).map_err(|e| EmitError::Syntax(e.to_string()))
+}
+
+fn stmt(t: TokenStream) -> Result<syn::Stmt, EmitError> {
+    parse(t)
+}
+
+fn array(elems: Vec<Expr>) -> Expr {
+    Expr::Array(syn::ExprArray {
+        attrs: Vec::new(),
+        bracket_token: Default::default(),
+        elems: elems.into_iter().collect(),
+    })
+}
+
+fn call(func: Expr, args: Vec<Expr>) -> Expr {
+    Expr::Call(syn::ExprCall {
+        attrs: Vec::new(),
+        func: Box::new(func),
+        paren_token: Default::default(),
+        args: args.into_iter().collect(),
+    })
 }
 
 #[cfg(test)]

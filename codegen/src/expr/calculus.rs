@@ -22,7 +22,14 @@ impl Arena {
                 }
             }
             Node::Add(xs) => {
-                let ds: Vec<Id> = xs.iter().map(|&x| self.diff(x, s)).collect();
+                // Only the terms holding `s` (a flat sum of n² terms has O(n) of them for
+                // each symbol): the zeros would only be dropped again by `add`.
+                let holding: Vec<Id> = xs
+                    .iter()
+                    .copied()
+                    .filter(|&x| self.contains(x, s))
+                    .collect();
+                let ds: Vec<Id> = holding.into_iter().map(|x| self.diff(x, s)).collect();
                 self.add(&ds)
             }
             Node::Mul(xs) => {
