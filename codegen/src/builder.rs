@@ -200,6 +200,26 @@ impl Builder {
         Ok(files)
     }
 
+    /// Every path [`Builder::generate`] prints as `cargo:rerun-if-changed`, in its order: the
+    /// folders, then each body file followed by the modal tables it names (resolved against
+    /// its folder, [`crate::spec::ModalTableRef::resolve`]). A body that does not parse names
+    /// no table; its own line reruns the build once it is edited.
+    pub fn rerun_paths(&self) -> Result<Vec<PathBuf>, BuildError> {
+        let mut out = self.dirs.clone();
+        for path in self.body_files()? {
+            let tables = match std::fs::read_to_string(&path)
+                .ok()
+                .and_then(|text| crate::dsl::parse_declared(&path, &text).ok())
+            {
+                Some(Declared::Spatial(spec)) => spec.tables(),
+                _ => Vec::new(),
+            };
+            out.push(path);
+            out.extend(tables);
+        }
+        Ok(out)
+    }
+
     /// Generates every body and variant, then the registry. Reports every body that failed.
     pub fn generate(&self) -> Result<Vec<Generated>, BuildError> {
         let out_dir = match &self.out_dir {
@@ -212,6 +232,9 @@ impl Builder {
             for dir in &self.dirs {
                 println!("cargo:rerun-if-changed={}", dir.display());
             }
+            for path in self.rerun_paths()?.iter().skip(self.dirs.len()) {
+                println!("cargo:rerun-if-changed={}", path.display());
+            }
         }
         let files = self.body_files()?;
         for stem in self.variants.keys() {
@@ -223,9 +246,6 @@ impl Builder {
         let mut emitted: Vec<(Emitted, f64)> = Vec::new();
         let mut modules: BTreeMap<String, PathBuf> = BTreeMap::new();
         for path in &files {
-            if self.cargo_metadata {
-                println!("cargo:rerun-if-changed={}", path.display());
-            }
             match self.generate_file(path, &mut modules) {
                 Ok(mut e) => emitted.append(&mut e),
                 Err(e) => errors.push(e),

@@ -109,6 +109,41 @@ enum Shapes {
     Polynomial(usize),
     /// φ_k = sin((2k − 1)π ξ / 2L), k = 1..=n: the fixed–free rod.
     Rod(usize),
+    /// Values at nodes (a modal table): node positions, and per mode its values and the
+    /// slopes estimated there; interpolated by cubic Hermite pieces. No nodes: zero.
+    Nodes {
+        s: Vec<f64>,
+        values: Vec<Vec<f64>>,
+        slopes: Vec<Vec<f64>>,
+    },
+}
+
+/// The slope at `t` of the parabola through three nodes (Lagrange's form).
+fn parabola_slope(x: [f64; 3], v: [f64; 3], t: f64) -> f64 {
+    let l0 = ((t - x[1]) + (t - x[2])) / ((x[0] - x[1]) * (x[0] - x[2]));
+    let l1 = ((t - x[0]) + (t - x[2])) / ((x[1] - x[0]) * (x[1] - x[2]));
+    let l2 = ((t - x[0]) + (t - x[1])) / ((x[2] - x[0]) * (x[2] - x[1]));
+    l0 * v[0] + l1 * v[1] + l2 * v[2]
+}
+
+/// Slopes at the nodes `s` (strictly increasing, two or more) of the values `v`: the
+/// three-point parabola's (second order, exact for quadratics), the chord with two nodes.
+fn node_slopes(s: &[f64], v: &[f64]) -> Vec<f64> {
+    let n = s.len();
+    if n == 2 {
+        let d = (v[1] - v[0]) / (s[1] - s[0]);
+        return vec![d, d];
+    }
+    (0..n)
+        .map(|j| {
+            let c = j.clamp(1, n - 2);
+            parabola_slope(
+                [s[c - 1], s[c], s[c + 1]],
+                [v[c - 1], v[c], v[c + 1]],
+                s[j],
+            )
+        })
+        .collect()
 }
 
 /// Value and x-derivatives of every mode at one station.
@@ -151,12 +186,33 @@ impl ModeSet {
             ),
             Family::Polynomial { modes } => Shapes::Polynomial(modes),
             Family::ClampedFreeRod { modes } => Shapes::Rod(modes),
+            // A table's shapes come from `ModeSet::tabulated`; without nodes they are zero.
+            Family::Table { .. } => Shapes::Nodes {
+                s: Vec::new(),
+                values: vec![Vec::new(); family.modes()],
+                slopes: vec![Vec::new(); family.modes()],
+            },
         };
         ModeSet {
             shapes,
             start,
             len,
             scales: vec![1.0; family.modes()],
+        }
+    }
+
+    /// Shapes known at nodes (a modal table's): `values[k][j]` is mode k at `s[j]` (two or
+    /// more nodes, strictly increasing, spanning `[start, end]`). Between nodes a cubic
+    /// Hermite piece through the nodes' values with three-point slopes: values exact at the
+    /// nodes, slopes to second order in the spacing.
+    pub fn tabulated(start: f64, end: f64, s: Vec<f64>, values: Vec<Vec<f64>>) -> Self {
+        let slopes = values.iter().map(|v| node_slopes(&s, v)).collect();
+        let n = values.len();
+        ModeSet {
+            shapes: Shapes::Nodes { s, values, slopes },
+            start,
+            len: end - start,
+            scales: vec![1.0; n],
         }
     }
 
@@ -180,7 +236,7 @@ impl ModeSet {
     pub fn wavenumbers(&self) -> Vec<f64> {
         match &self.shapes {
             Shapes::Beam(m) => m.iter().map(|m| m.beta).collect(),
-            Shapes::Polynomial(_) => Vec::new(),
+            Shapes::Polynomial(_) | Shapes::Nodes { .. } => Vec::new(),
             Shapes::Rod(n) => (1..=*n)
                 .map(|k| (2 * k - 1) as f64 * std::f64::consts::PI / (2.0 * self.len))
                 .collect(),
@@ -222,6 +278,31 @@ impl ModeSet {
                     out.phi.push(s * sn);
                     out.dphi.push(s * beta * cs);
                     out.ddphi.push(-s * beta * beta * sn);
+                }
+            }
+            Shapes::Nodes { s, values, slopes } => {
+                if s.len() < 2 {
+                    out.phi = vec![0.0; n];
+                    out.dphi = vec![0.0; n];
+                    out.ddphi = vec![0.0; n];
+                    return out;
+                }
+                let j = s.partition_point(|&sj| sj <= x).clamp(1, s.len() - 1) - 1;
+                let h = s[j + 1] - s[j];
+                let t = (x - s[j]) / h;
+                let (t2, t3) = (t * t, t * t * t);
+                let basis = [
+                    [2.0 * t3 - 3.0 * t2 + 1.0, 6.0 * t2 - 6.0 * t, 12.0 * t - 6.0],
+                    [t3 - 2.0 * t2 + t, 3.0 * t2 - 4.0 * t + 1.0, 6.0 * t - 4.0],
+                    [-2.0 * t3 + 3.0 * t2, -6.0 * t2 + 6.0 * t, -12.0 * t + 6.0],
+                    [t3 - t2, 3.0 * t2 - 2.0 * t, 6.0 * t - 2.0],
+                ];
+                for ((v, d), sc) in values.iter().zip(slopes).zip(&self.scales) {
+                    let c = [v[j], h * d[j], v[j + 1], h * d[j + 1]];
+                    let at = |r: usize| (0..4).map(|k| basis[k][r] * c[k]).sum::<f64>();
+                    out.phi.push(sc * at(0));
+                    out.dphi.push(sc * at(1) / h);
+                    out.ddphi.push(sc * at(2) / (h * h));
                 }
             }
         }

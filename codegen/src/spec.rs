@@ -124,15 +124,22 @@ pub enum Family {
     /// `sin((2k − 1) π ξ / 2)`, k = 1..=modes, ξ = (x − start)/(end − start): the fixed–free
     /// rod's (torsion, axial) eigenfunctions of a uniform rod, not normalised.
     ClampedFreeRod { modes: usize },
+    /// `table` / `table(modes = k)`: the first `k` (`None`: every) mode column of the field's
+    /// kind in its appendage's `modal_table`, used as given (not normalised). Spatial
+    /// appendages only.
+    Table { modes: Option<usize> },
 }
 
 impl Family {
+    /// The number of functions; for `table` without a count, 0 (the table decides, at
+    /// integration).
     pub fn modes(&self) -> usize {
         match *self {
             Family::FreeFreeBeam { modes }
             | Family::ClampedFreeBeam { modes }
             | Family::Polynomial { modes }
             | Family::ClampedFreeRod { modes } => modes,
+            Family::Table { modes } => modes.unwrap_or(0),
         }
     }
 
@@ -143,6 +150,7 @@ impl Family {
             Family::ClampedFreeBeam { .. } => Family::ClampedFreeBeam { modes },
             Family::Polynomial { .. } => Family::Polynomial { modes },
             Family::ClampedFreeRod { .. } => Family::ClampedFreeRod { modes },
+            Family::Table { .. } => Family::Table { modes: Some(modes) },
         }
     }
 }
@@ -313,14 +321,60 @@ pub struct Appendage {
     /// The line's axis: a body axis and its sign (`direction = -x;` is `(X, -1.0)`).
     pub direction: (Axis, f64),
     pub line: LineDomain,
-    pub mass_per_length: ScalarExpr,
-    /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5); required by
-    /// a torsion field, zero when absent.
-    pub polar_mass_moment: Option<ScalarExpr>,
+    /// Where its masses, shapes and stiffness come from.
+    pub model: AppendageModel,
     /// Transverse fields along the two body axes across the line, torsion, axial.
     pub fields: Vec<FieldSpec>,
-    pub strain_energy: ScalarExpr,
     pub span: SrcSpan,
+}
+
+/// An appendage's mass distribution and stiffness: declared expressions (analytic families
+/// integrated by quadrature), or a modal table exported from a finite-element model.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AppendageModel {
+    Analytic {
+        mass_per_length: ScalarExpr,
+        /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5);
+        /// required by a torsion field, zero when absent.
+        polar_mass_moment: Option<ScalarExpr>,
+        strain_energy: ScalarExpr,
+    },
+    /// `modal_table = "tables/appendage.csv";`: nodes, lumped masses, mode columns and
+    /// frequencies or a modal stiffness (`body::table`); every field is `table`.
+    Table(ModalTableRef),
+}
+
+/// A modal table as named in the `.body` file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ModalTableRef {
+    /// The path as written, relative to the `.body` file's folder (or absolute).
+    pub path: String,
+    /// The string literal.
+    pub span: SrcSpan,
+}
+
+impl ModalTableRef {
+    /// The file it names, for a `.body` file at `body_path`: relative to that file's folder,
+    /// with `..` after a named folder folded away (`bodies/variants/../tables/a.csv` is
+    /// `bodies/tables/a.csv`).
+    pub fn resolve(&self, body_path: &std::path::Path) -> PathBuf {
+        use std::path::Component;
+        let joined = body_path
+            .parent()
+            .unwrap_or(std::path::Path::new(""))
+            .join(&self.path);
+        let mut out: Vec<Component> = Vec::new();
+        for c in joined.components() {
+            match (c, out.last()) {
+                (Component::CurDir, _) => {}
+                (Component::ParentDir, Some(Component::Normal(_))) => {
+                    out.pop();
+                }
+                _ => out.push(c),
+            }
+        }
+        out.iter().collect()
+    }
 }
 
 /// A body declared with `motion: spatial;`: an optional rigid hub and one or more appendages,
@@ -345,6 +399,18 @@ pub struct SpatialBodySpec {
 }
 
 impl SpatialBodySpec {
+    /// The modal tables its appendages read, resolved against its file's folder, in
+    /// declaration order (what the build reruns on besides the `.body` file).
+    pub fn tables(&self) -> Vec<PathBuf> {
+        self.appendages
+            .iter()
+            .filter_map(|a| match &a.model {
+                AppendageModel::Table(t) => Some(t.resolve(&self.path)),
+                AppendageModel::Analytic { .. } => None,
+            })
+            .collect()
+    }
+
     /// The same body with every field's mode count set to `modes`.
     pub fn with_modes(&self, modes: usize) -> SpatialBodySpec {
         let mut spec = self.clone();

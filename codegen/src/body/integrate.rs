@@ -51,6 +51,14 @@ pub(super) fn check_field<'a>(spec: &'a BodySpec, d: &mut Diags) -> Option<&'a F
             return None;
         }
     };
+    if matches!(f.family, Family::Table { .. }) {
+        d.push(
+            f.span,
+            "modal tables are supported on spatial appendages; a planar body's field takes an \
+             analytic family",
+        );
+        return None;
+    }
     if f.kind != FieldKind::Transverse || matches!(f.family, Family::ClampedFreeRod { .. }) {
         d.push(
             f.span,

@@ -11,6 +11,7 @@ mod integrate;
 mod linalg;
 mod spatial;
 mod strain;
+pub mod table;
 #[cfg(test)]
 mod tests;
 
@@ -21,7 +22,7 @@ pub use integrate::{integrate, integrate_variant};
 pub(crate) use linalg::cholesky;
 pub use spatial::{
     AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad,
-    SpatialLoadKind, SpatialPoint, integrate_spatial,
+    SpatialLoadKind, SpatialPoint, TableSource, integrate_spatial, integrate_spatial_in,
 };
 
 /// Largest number of modes accepted per field (the parser's limit too, from `spec`): it also
@@ -49,7 +50,8 @@ pub fn quadrature_plan(family: Family) -> (usize, usize) {
         Family::Polynomial { .. } => (n + 3).clamp(8, 20),
         Family::FreeFreeBeam { .. }
         | Family::ClampedFreeBeam { .. }
-        | Family::ClampedFreeRod { .. } => 8,
+        | Family::ClampedFreeRod { .. }
+        | Family::Table { .. } => 8,
     };
     (order, 4 * n + 8)
 }

@@ -16,10 +16,13 @@ use super::{QUADRATIC_TOL, STRUCTURAL_ZERO, quadrature_plan};
 use crate::error::SourceError;
 use crate::modes::{ModeSet, ModeValues};
 use crate::quadrature::GaussLegendre;
+use super::table::{self, ModalTable, TableStiffness};
 use crate::spec::{
-    Appendage, Axis, Family, FieldKind, LoadKind, MAX_MODES, ScalarExpr, SpatialBodySpec,
+    Appendage, AppendageModel, Axis, Family, FieldKind, LoadKind, MAX_MODES, ModalTableRef,
+    ScalarExpr, SpatialBodySpec,
 };
 use std::ops::Range;
+use std::path::{Path, PathBuf};
 
 /// A mass point of an appendage: body-frame position of the undeformed point, its mass, and
 /// the value of each elastic coordinate's shape there (`u = Σ phi[k] dir[k] q_k`, with
@@ -144,6 +147,17 @@ pub struct SpatialIntegrals {
     pub inertia_o: [[f64; 3]; 3],
     /// Modal mass `∫ φ_kφ_l dir_k·dir_l dm + ∫ ψ_kψ_l dJ_p`.
     pub m_qq: Vec<Vec<f64>>,
+    /// The modal tables read, in appendage order.
+    pub tables: Vec<TableSource>,
+}
+
+/// A modal table an appendage was built from: the appendage, the file (as named in messages:
+/// relative to where the `.body` path is) and the FNV-1a hash of its bytes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TableSource {
+    pub appendage: String,
+    pub path: PathBuf,
+    pub fnv1a: u64,
 }
 
 /// Largest distance of any part from the body frame's origin, m.
@@ -324,12 +338,33 @@ fn eval3(d: &mut Diags, e: &[ScalarExpr; 3], sc: &Scope) -> Option<[f64; 3]> {
 }
 
 /// Evaluates, checks and integrates a spatial body. Beam families are mass-normalised over
-/// their appendage (`∫φ²μ ds = 1`); rod families (torsion, axial) and polynomials are not.
+/// their appendage (`∫φ²μ ds = 1`); rod families (torsion, axial) and polynomials are not. An
+/// appendage with a modal table (`body::table`) is its nodes: each a mass point (and a rotary
+/// point with its polar moment), its shapes the table's values, its stiffness the table's.
+/// Tables are read relative to the `.body` file's folder (`spec.path`, itself relative to the
+/// working directory). Errors of the body come first; then those of the first table in error,
+/// at its own lines and columns.
 pub fn integrate_spatial(
     spec: &SpatialBodySpec,
     source: &str,
 ) -> Result<SpatialIntegrals, SourceError> {
+    integrate_spatial_in(spec, source, Path::new(""))
+}
+
+/// [`integrate_spatial`] for a `spec.path` relative to `dir` rather than to the working
+/// directory (tables are read from `dir`; messages name them as `integrate_spatial` would).
+pub fn integrate_spatial_in(
+    spec: &SpatialBodySpec,
+    source: &str,
+    dir: &Path,
+) -> Result<SpatialIntegrals, SourceError> {
     let mut d = Diags(SourceError::new(spec.path.clone(), source));
+    let mut tabling = Tabling {
+        dir,
+        body_path: &spec.path,
+        errors: Vec::new(),
+        sources: Vec::new(),
+    };
     let mut params: Vec<(String, f64)> = Vec::new();
     let mut failed: Vec<String> = Vec::new();
     for p in &spec.params {
@@ -428,6 +463,7 @@ pub fn integrate_spatial(
             &mut mode_dirs,
             &mut coord_names,
             &mut k_blocks,
+            &mut tabling,
         ) {
             appendages.push(info);
         }
@@ -448,6 +484,9 @@ pub fn integrate_spatial(
         );
     }
     d.check()?;
+    if let Some(e) = tabling.errors.into_iter().next() {
+        return Err(e);
+    }
 
     // Every point knows every coordinate (zeros off its appendage).
     for p in &mut points {
@@ -481,6 +520,7 @@ pub fn integrate_spatial(
         s_o: [0.0; 3],
         inertia_o: [[0.0; 3]; 3],
         m_qq: vec![vec![0.0; n]; n],
+        tables: tabling.sources,
     };
     let moment = |b: &SpatialIntegrals, e: [u32; 3]| b.moment(e, &[]).unwrap_or(f64::NAN);
     body.m = moment(&body, [0, 0, 0]);
@@ -603,6 +643,7 @@ fn appendage(
     mode_dirs: &mut Vec<[f64; 3]>,
     coord_names: &mut Vec<String>,
     k_blocks: &mut Vec<(Range<usize>, Vec<Vec<f64>>)>,
+    tabling: &mut Tabling,
 ) -> Option<AppendageInfo> {
     let var = ap.line.var.as_str();
     let consts = Scope::constants(params, var);
@@ -632,7 +673,8 @@ fn appendage(
     let mut order = 8;
     let mut panels = 8;
     for f in &ap.fields {
-        if f.family.modes() == 0 || f.family.modes() > MAX_MODES {
+        let all_of_table = f.family == Family::Table { modes: None };
+        if !all_of_table && (f.family.modes() == 0 || f.family.modes() > MAX_MODES) {
             d.push(f.span, format!("a field takes 1 to {MAX_MODES} modes"));
             return None;
         }
@@ -648,31 +690,49 @@ fn appendage(
         order = order.max(o);
         panels = panels.max(p);
     }
+    let (mass_per_length, polar_mass_moment, strain_energy) = match &ap.model {
+        AppendageModel::Analytic {
+            mass_per_length,
+            polar_mass_moment,
+            strain_energy,
+        } => (mass_per_length, polar_mass_moment, strain_energy),
+        AppendageModel::Table(t) => {
+            let out = Parts {
+                n,
+                points,
+                rotary,
+                mode_dirs,
+                coord_names,
+                k_blocks,
+            };
+            return table_appendage(d, tabling, ap, t, root, axis, (a, b), out);
+        }
+    };
     let rule = GaussLegendre::new(order).composite(a, b, panels);
     let mut mu = Vec::with_capacity(rule.len());
     let mut jp = Vec::with_capacity(rule.len());
     for &(s, _) in &rule {
-        let m = d.take(eval(&ap.mass_per_length, &consts.at(s)))?;
+        let m = d.take(eval(mass_per_length, &consts.at(s)))?;
         if m <= 0.0 {
             d.push(
-                ap.mass_per_length.span(),
+                mass_per_length.span(),
                 format!(
                     "the mass per length must be positive everywhere on the line (it is {} at \
                      {var} = {}){}",
                     shown(m),
                     shown(s),
-                    negative_hint(&ap.mass_per_length, params)
+                    negative_hint(mass_per_length, params)
                 ),
             );
             return None;
         }
         mu.push(m);
-        let j = match &ap.polar_mass_moment {
+        let j = match polar_mass_moment {
             Some(e) => d.take(eval(e, &consts.at(s)))?,
             None => 0.0,
         };
         if j < 0.0 {
-            if let Some(e) = &ap.polar_mass_moment {
+            if let Some(e) = polar_mass_moment {
                 d.push(
                     e.span(),
                     format!(
@@ -742,7 +802,7 @@ fn appendage(
     let names: Vec<&str> = ap.fields.iter().map(|f| f.name.as_str()).collect();
     let mut kb = vec![vec![0.0; na]; na];
     for (pi, &(s, w)) in rule.iter().enumerate() {
-        let h = match strain_hessian(&ap.strain_energy, &consts, &names, s) {
+        let h = match strain_hessian(strain_energy, &consts, &names, s) {
             Ok(h) => h,
             Err(e) => {
                 d.take::<()>(Err(e));
@@ -778,7 +838,7 @@ fn appendage(
     }
     if let Some(why) = not_positive_definite(&kb) {
         d.push(
-            ap.strain_energy.span(),
+            strain_energy.span(),
             format!("the strain energy of appendage `{}` {why}", ap.name),
         );
         return None;
@@ -818,5 +878,310 @@ fn appendage(
             });
         }
     }
+    Some(info)
+}
+
+/// Where modal tables are read from, and what reading them gave.
+struct Tabling<'a> {
+    /// What the `.body` path is relative to.
+    dir: &'a Path,
+    body_path: &'a Path,
+    /// Problems in a table, at its own lines and columns (one error per table).
+    errors: Vec<SourceError>,
+    sources: Vec<TableSource>,
+}
+
+/// What an appendage adds to the body's lists.
+struct Parts<'a> {
+    n: &'a mut usize,
+    points: &'a mut Vec<SpatialPoint>,
+    rotary: &'a mut Vec<RotaryPoint>,
+    mode_dirs: &'a mut Vec<[f64; 3]>,
+    coord_names: &'a mut Vec<String>,
+    k_blocks: &'a mut Vec<(Range<usize>, Vec<Vec<f64>>)>,
+}
+
+/// Reads and parses the table `t` names; problems go to the body (file) or to `tabling`.
+fn read_table(d: &mut Diags, tabling: &mut Tabling, t: &ModalTableRef) -> Option<(ModalTable, String, PathBuf)> {
+    let path = t.resolve(tabling.body_path);
+    let bytes = match std::fs::read(tabling.dir.join(&path)) {
+        Ok(b) => b,
+        Err(e) => {
+            d.push(
+                t.span,
+                format!(
+                    "cannot read the modal table `{}`: {e} (the path is relative to this \
+                     file's folder)",
+                    path.display()
+                ),
+            );
+            return None;
+        }
+    };
+    if let Some(at) = table::invalid_utf8(&bytes) {
+        tabling.errors.push(SourceError::single(
+            &path,
+            String::from_utf8_lossy(&bytes),
+            at,
+            "the modal table is not UTF-8 text from here on; export it as plain text (CSV)",
+        ));
+        return None;
+    }
+    let text = String::from_utf8(bytes).ok()?;
+    match table::parse_table(&path, &text) {
+        Ok(tab) => Some((tab, text, path)),
+        Err(e) => {
+            tabling.errors.push(e);
+            None
+        }
+    }
+}
+
+fn axis_name(a: Axis) -> &'static str {
+    match a {
+        Axis::X => "x",
+        Axis::Y => "y",
+        Axis::Z => "z",
+    }
+}
+
+/// An appendage from its modal table: the nodes are its mass and rotary points, each field
+/// takes the table's columns of its kind in order, and its stiffness is `diag(ω_k² m_k)` or
+/// the table's matrix (restricted to the columns taken).
+#[allow(clippy::too_many_arguments)]
+fn table_appendage(
+    d: &mut Diags,
+    tabling: &mut Tabling,
+    ap: &Appendage,
+    t: &ModalTableRef,
+    root: [f64; 3],
+    axis: [f64; 3],
+    (a, b): (f64, f64),
+    out: Parts,
+) -> Option<AppendageInfo> {
+    let (tab, text, path) = read_table(d, tabling, t)?;
+    let mut te = SourceError::new(&path, text.as_str());
+    let slack = QUADRATIC_TOL * (b - a);
+    let (first, last) = (tab.s[0], tab.s[tab.s.len() - 1]);
+    let var = &ap.line.var;
+    for (v, end, cell, which) in [
+        (first, a, tab.s_cells[0], "first"),
+        (last, b, tab.s_cells[tab.s.len() - 1], "last"),
+    ] {
+        if (v - end).abs() > slack {
+            te.push(
+                cell,
+                format!(
+                    "the {which} node is at {var} = {}, but appendage `{}`'s line is {} .. {}: \
+                     the nodes must span the line, the first at its start (the root) and the \
+                     last at its end",
+                    shown(v),
+                    ap.name,
+                    shown(a),
+                    shown(b)
+                ),
+            );
+        }
+    }
+    let line_axis = ap.direction.0;
+    let matches = |kind: FieldKind, dir: Axis, m: &table::TableMode| {
+        m.kind.kind == kind && (kind != FieldKind::Transverse || m.kind.axis == dir)
+    };
+    for (c, m) in tab.modes.iter().enumerate() {
+        if m.kind.kind == FieldKind::Transverse && m.kind.axis == line_axis {
+            te.push(
+                m.header,
+                format!(
+                    "mode {} is `{}`, along appendage `{}`'s own axis ({}): a displacement \
+                     along the line is `axial`",
+                    c + 1,
+                    m.kind.name(),
+                    ap.name,
+                    axis_name(line_axis)
+                ),
+            );
+        } else if !ap.fields.iter().any(|f| matches(f.kind, f.direction, m)) {
+            let decl = match m.kind.kind {
+                FieldKind::Transverse => format!("transverse({})", axis_name(m.kind.axis)),
+                FieldKind::Torsion => "torsion".into(),
+                FieldKind::Axial => "axial".into(),
+            };
+            d.push(
+                t.span,
+                format!(
+                    "the modal table `{}` has `{}` modes (mode {} at {}:{}), but appendage \
+                     `{}` has no field of that kind; add `field NAME: {decl} = table;` to take \
+                     them",
+                    path.display(),
+                    m.kind.name(),
+                    c + 1,
+                    m.header.line,
+                    m.header.column,
+                    ap.name
+                ),
+            );
+            return None;
+        }
+    }
+    if !te.is_empty() {
+        tabling.errors.push(te);
+        return None;
+    }
+
+    let s: Vec<f64> = tab.s.iter().map(|&v| v.clamp(a, b)).collect();
+    let Parts {
+        n,
+        points,
+        rotary,
+        mode_dirs,
+        coord_names,
+        k_blocks,
+    } = out;
+    let first_coord = *n;
+    let mut fields = Vec::new();
+    let mut chosen: Vec<usize> = Vec::new();
+    for f in &ap.fields {
+        let cols: Vec<usize> = (0..tab.modes.len())
+            .filter(|&c| matches(f.kind, f.direction, &tab.modes[c]))
+            .collect();
+        let Family::Table { modes } = f.family else {
+            d.push(f.span, "a field of an appendage with a modal table is `table`");
+            return None;
+        };
+        let what = match f.kind {
+            FieldKind::Transverse => format!("transverse_{}", axis_name(f.direction)),
+            FieldKind::Torsion => "torsion".into(),
+            FieldKind::Axial => "axial".into(),
+        };
+        let count = modes.unwrap_or(cols.len());
+        if cols.is_empty() || count > cols.len() {
+            d.push(
+                f.span,
+                format!(
+                    "field `{}` takes {} `{what}` mode(s) from the modal table `{}`, which has \
+                     {}; {}",
+                    f.name,
+                    if modes.is_some() {
+                        count.to_string()
+                    } else {
+                        "the".into()
+                    },
+                    path.display(),
+                    cols.len(),
+                    if cols.is_empty() {
+                        "add such columns to the table, or remove the field".to_string()
+                    } else {
+                        format!("ask for at most {}", cols.len())
+                    }
+                ),
+            );
+            return None;
+        }
+        let cols = &cols[..count];
+        chosen.extend_from_slice(cols);
+        let values: Vec<Vec<f64>> = cols.iter().map(|&c| tab.modes[c].values.clone()).collect();
+        let dir = match f.kind {
+            FieldKind::Transverse => axis_vec(f.direction),
+            FieldKind::Torsion | FieldKind::Axial => axis,
+        };
+        for i in 0..count {
+            mode_dirs.push(if f.kind == FieldKind::Torsion {
+                [0.0; 3]
+            } else {
+                dir
+            });
+            coord_names.push(format!("{}_{i}", f.name));
+        }
+        fields.push(FieldInfo {
+            name: f.name.clone(),
+            kind: f.kind,
+            dir,
+            coords: *n..*n + count,
+            modes: ModeSet::tabulated(a, b, s.clone(), values),
+        });
+        *n += count;
+    }
+    let na = *n - first_coord;
+    let polar = tab.polar.clone().unwrap_or_else(|| vec![0.0; s.len()]);
+    let torsion = |c: usize| tab.modes[c].kind.kind == FieldKind::Torsion;
+    // Modal mass of column c over the nodes: Σ m_j φ² (torsion: Σ J_j ψ²).
+    let modal_mass = |c: usize| {
+        let w = if torsion(c) { &polar } else { &tab.mass };
+        w.iter()
+            .zip(&tab.modes[c].values)
+            .map(|(m, v)| m * v * v)
+            .sum::<f64>()
+    };
+    let mut kb = vec![vec![0.0; na]; na];
+    match &tab.stiffness {
+        TableStiffness::Frequencies(w) => {
+            for (i, &c) in chosen.iter().enumerate() {
+                let mk = modal_mass(c);
+                if mk <= 0.0 {
+                    te.push(
+                        tab.modes[c].header,
+                        format!(
+                            "mode {} has no modal mass: its values are zero at every node with \
+                             {}",
+                            c + 1,
+                            if torsion(c) {
+                                "a polar mass moment"
+                            } else {
+                                "mass"
+                            }
+                        ),
+                    );
+                }
+                kb[i][i] = w[c] * w[c] * mk;
+            }
+        }
+        TableStiffness::Matrix(k) => {
+            for (i, &ci) in chosen.iter().enumerate() {
+                for (j, &cj) in chosen.iter().enumerate() {
+                    kb[i][j] = k[ci][cj];
+                }
+            }
+        }
+    }
+    if !te.is_empty() {
+        tabling.errors.push(te);
+        return None;
+    }
+    k_blocks.push((first_coord..*n, kb));
+
+    let info = AppendageInfo {
+        name: ap.name.clone(),
+        root,
+        axis,
+        line: (a, b),
+        fields,
+    };
+    for (j, &sj) in s.iter().enumerate() {
+        let mut phi = vec![0.0; *n];
+        let mut psi = vec![0.0; *n];
+        for (k, &c) in (first_coord..*n).zip(&chosen) {
+            let slot = if torsion(c) { &mut psi } else { &mut phi };
+            slot[k] = tab.modes[c].values[j];
+        }
+        if tab.mass[j] > 0.0 {
+            points.push(SpatialPoint {
+                s0: info.point(sj),
+                mass: tab.mass[j],
+                phi,
+            });
+        }
+        if polar[j] > 0.0 {
+            rotary.push(RotaryPoint {
+                jp: polar[j],
+                axis,
+                psi,
+            });
+        }
+    }
+    tabling.sources.push(TableSource {
+        appendage: ap.name.clone(),
+        path,
+        fnv1a: crate::pipeline::fnv1a(text.as_bytes()),
+    });
     Some(info)
 }

@@ -107,13 +107,63 @@ pub(super) fn parse_field(
         '=',
         "expected `=` and a family, as in `= free_free_beam(modes = 4)`",
     )?;
-    let families = if kind_of == FieldKind::Transverse {
+    let mut families = if kind_of == FieldKind::Transverse {
         FAMILIES
     } else {
         ROD_FAMILIES
-    };
+    }
+    .to_vec();
+    if in_appendage {
+        families.push("table");
+    }
+    let families = families.as_slice();
     let fam = expect_ident(input, &format!("expected a family ({})", list(families)))?;
     let fs = fam.to_string();
+    if fs == "table" {
+        if !in_appendage {
+            return Err(err(
+                fam.span(),
+                "modal tables are supported on spatial appendages: a `table` field belongs \
+                 to an appendage with `modal_table = \"..\";` of a `motion: spatial;` body; a \
+                 planar body's field takes one of `free_free_beam`, `clamped_free_beam`, \
+                 `polynomial`",
+            ));
+        }
+        let mut modes = None;
+        if input.cursor().group(Delimiter::Parenthesis).is_some() {
+            let g = expect_group(input, Delimiter::Parenthesis, "expected `(modes = 4)`")?;
+            modes = Some(in_group(&g, |c: ParseStream| {
+                let key = expect_ident(c, "expected `modes = ..`, as in `table(modes = 4)`")?;
+                if key != "modes" {
+                    return Err(err(
+                        key.span(),
+                        format!("unknown argument `{key}` of `table`; expected `(modes = 4)`"),
+                    ));
+                }
+                expect_punct(c, '=', "expected `=` after `modes`")?;
+                let (n, span) = int_literal(c, "expected an integer after `modes =`")?;
+                expect_end(c, "expected `)` after the count")?;
+                if !(1..=MAX_MODES as i64).contains(&n) {
+                    return Err(err(
+                        span,
+                        format!("`modes` must be between 1 and {MAX_MODES}, got {n}"),
+                    ));
+                }
+                Ok(n as usize)
+            })?);
+        }
+        expect_semi(input, "the field's family")?;
+        return Ok(DraftField {
+            spec: FieldSpec {
+                name: ns,
+                direction,
+                family: Family::Table { modes },
+                span: cx.sp(name.span()),
+                kind: kind_of,
+            },
+            axis_span,
+        });
+    }
     if kind_of == FieldKind::Transverse && fs == "clamped_free_rod" {
         return Err(err(
             fam.span(),

@@ -12,7 +12,7 @@ use super::tokens::{
     next_span, peek_ident, peek_punct, skip_doc_attrs, take,
 };
 use super::{APPENDAGE_KEYS, ITEM_KEYS, PLANAR_ONLY, SPATIAL_KEYS, TOP_KEYS};
-use crate::spec::{Axis, LineDomain, Motion, Origin, Param, ScalarExpr, SrcSpan};
+use crate::spec::{Axis, LineDomain, ModalTableRef, Motion, Origin, Param, ScalarExpr, SrcSpan};
 use proc_macro2::{Delimiter, Spacing, Span, TokenTree};
 use syn::parse::ParseStream;
 
@@ -453,6 +453,7 @@ fn parse_appendage(input: ParseStream, cx: &mut Cx, key_span: SrcSpan) -> syn::R
         polar_mass_moment: None,
         fields: Vec::new(),
         strain_energy: None,
+        modal_table: None,
         attempted: Default::default(),
     };
     in_group(&g, |body: ParseStream| {
@@ -566,6 +567,32 @@ fn parse_appendage_item(
                     cx.duplicate(&format!("`{ks}`"), key_span, first)
                 }
                 None => *slot = Some((e, key_span)),
+            }
+        }
+        "modal_table" => {
+            expect_punct(
+                input,
+                '=',
+                "expected `=` after `modal_table`, as in `modal_table = \"tables/appendage.csv\";`",
+            )?;
+            let lit: syn::LitStr = input.parse().map_err(|_| {
+                err(
+                    next_span(input),
+                    found(
+                        input,
+                        "expected the table's path as a string, as in `modal_table = \
+                         \"tables/appendage.csv\";` (relative to this file's folder)",
+                    ),
+                )
+            })?;
+            let span = cx.sp(lit.span());
+            expect_semi(input, "the modal table's path")?;
+            let table = ModalTableRef {
+                path: lit.value(),
+                span,
+            };
+            if dup(cx, "`modal_table`", app.modal_table.as_ref().map(|t| t.1)) {
+                app.modal_table = Some((table, key_span));
             }
         }
         "field" => {

@@ -54,8 +54,10 @@
 //!          | "mass_per_length" "=" expr ";"
 //!          | "polar_mass_moment" "=" expr ";"                  (optional; needed by torsion)
 //!          | "field" IDENT ":" ("transverse" "(" ("x" | "y" | "z") ")" | "torsion" | "axial")
-//!            "=" (family | "clamped_free_rod" "(" "modes" "=" INT ")") ";"
+//!            "=" (family | "clamped_free_rod" "(" "modes" "=" INT ")" | table) ";"
 //!          | "strain_energy" "=" expr ";"
+//!          | "modal_table" "=" STRING ";"              (path relative to the `.body` file)
+//! table   := "table" ("(" "modes" "=" INT ")")?
 //! vec3    := "[" expr "," expr "," expr ","? "]"
 //! SDIR    := DIR | "body_z" | "inertial_z"
 //! ```
@@ -67,7 +69,11 @@
 //! `w` is the field's value).
 //!
 //! In a spatial body every appendage requires root, direction, line, mass_per_length, at least
-//! one field and strain_energy. A transverse field's axis is across the line (not its
+//! one field and strain_energy; or, with `modal_table`, root, direction, line and at least one
+//! field, every field `table` (the table has the masses, shapes and stiffness:
+//! `mass_per_length`, `polar_mass_moment` and `strain_energy` are refused there, and so are
+//! analytic families; `table` without `modal_table` is refused, and so is `table` in a planar
+//! body: modal tables are supported on spatial appendages). A transverse field's axis is across the line (not its
 //! `direction`), torsion and axial fields act along it (their [`crate::spec::FieldSpec`]
 //! direction is the line's axis); `clamped_free_rod` is for torsion and axial fields only (its
 //! functions have a nonzero root slope: no clamped bending); a torsion field needs
@@ -195,6 +201,7 @@ const APPENDAGE_KEYS: &[&str] = &[
     "polar_mass_moment",
     "field",
     "strain_energy",
+    "modal_table",
 ];
 
 const FUNCTIONS: &[&str] = &["sin", "cos", "sqrt", "exp", "powi", "dx", "dx2"];

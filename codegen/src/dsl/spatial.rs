@@ -7,7 +7,8 @@ use super::state::{Draft, DraftAppendage, DraftOrigin, HubInertia};
 use super::suggest::{did_you_mean, list};
 use crate::error::Diagnostic;
 use crate::spec::{
-    Appendage, Axis, FieldKind, LoadKind, Origin, SpatialBodySpec, SpatialHub, SrcSpan,
+    Appendage, AppendageModel, Axis, Family, FieldKind, LoadKind, Origin, SpatialBodySpec,
+    SpatialHub, SrcSpan,
 };
 use std::path::Path;
 
@@ -282,7 +283,10 @@ fn finish_appendage(
     out: &mut Vec<Diagnostic>,
 ) -> Option<Appendage> {
     let mut error = |span: SrcSpan, message: String| out.push(Diagnostic { span, message });
-    let required = [
+    // With a modal table (or a broken attempt at one) the table has the masses and the
+    // stiffness: the analytic items are refused, not required.
+    let tabled = a.modal_table.is_some() || a.attempted.contains("modal_table");
+    let mut required = vec![
         ("root", "`root = [x, y, z];`", a.root.is_some()),
         (
             "direction",
@@ -290,22 +294,32 @@ fn finish_appendage(
             a.direction.is_some(),
         ),
         ("line", "`line s in a .. b;`", a.line.is_some()),
-        (
-            "mass_per_length",
-            "`mass_per_length = ..;`",
-            a.mass_per_length.is_some(),
-        ),
-        (
-            "field",
-            "a field, as in `field w: transverse(z) = clamped_free_beam(modes = 4);`",
-            !a.fields.is_empty(),
-        ),
-        (
-            "strain_energy",
-            "`strain_energy = ..;`",
-            a.strain_energy.is_some(),
-        ),
     ];
+    if tabled {
+        required.push((
+            "field",
+            "a field, as in `field w: transverse(z) = table;`",
+            !a.fields.is_empty(),
+        ));
+    } else {
+        required.extend([
+            (
+                "mass_per_length",
+                "`mass_per_length = ..;`",
+                a.mass_per_length.is_some(),
+            ),
+            (
+                "field",
+                "a field, as in `field w: transverse(z) = clamped_free_beam(modes = 4);`",
+                !a.fields.is_empty(),
+            ),
+            (
+                "strain_energy",
+                "`strain_energy = ..;`",
+                a.strain_energy.is_some(),
+            ),
+        ]);
+    }
     let missing: Vec<&str> = required
         .iter()
         .filter(|(key, _, present)| !present && !a.attempted.contains(key))
@@ -321,6 +335,51 @@ fn finish_appendage(
                 if missing.len() == 1 { "it" } else { "them" }
             ),
         );
+    }
+
+    if tabled {
+        for (item, span) in [
+            ("mass_per_length", a.mass_per_length.as_ref().map(|v| v.1)),
+            ("polar_mass_moment", a.polar_mass_moment.as_ref().map(|v| v.1)),
+            ("strain_energy", a.strain_energy.as_ref().map(|v| v.1)),
+        ] {
+            if let Some(span) = span {
+                error(
+                    span,
+                    format!(
+                        "appendage `{}` takes its masses and stiffness from its `modal_table` \
+                         (the nodes' lumped masses and polar moments, the modes' frequencies or \
+                         stiffness matrix); remove `{item}`, or the table to declare the \
+                         appendage analytically",
+                        a.name
+                    ),
+                );
+            }
+        }
+    }
+    for f in &a.fields {
+        let table_family = matches!(f.spec.family, Family::Table { .. });
+        if tabled && !table_family {
+            error(
+                f.spec.span,
+                format!(
+                    "field `{}` of appendage `{}` is analytic, but the appendage's masses \
+                     come from its `modal_table`; write `field {}: .. = table;` (its kind's mode \
+                     columns of the table) or declare the appendage without the table",
+                    f.spec.name, a.name, f.spec.name
+                ),
+            );
+        } else if !tabled && table_family {
+            error(
+                f.spec.span,
+                format!(
+                    "field `{}` takes its modes from a table, but appendage `{}` has no \
+                     `modal_table`; add `modal_table = \"tables/{}.csv\";` to it, or use an \
+                     analytic family such as `clamped_free_beam(modes = 4)`",
+                    f.spec.name, a.name, a.name
+                ),
+            );
+        }
     }
 
     let axis = a.direction.map(|((ax, sign), _)| (ax, sign));
@@ -354,6 +413,7 @@ fn finish_appendage(
             _ => {}
         }
         if spec.kind == FieldKind::Torsion
+            && !tabled
             && a.polar_mass_moment.is_none()
             && !a.attempted.contains("polar_mass_moment")
         {
@@ -470,16 +530,23 @@ fn finish_appendage(
             out,
         );
     }
+    let model = if tabled {
+        AppendageModel::Table(a.modal_table?.0)
+    } else {
+        AppendageModel::Analytic {
+            mass_per_length: a.mass_per_length?.0,
+            polar_mass_moment: a.polar_mass_moment.map(|p| p.0),
+            strain_energy: a.strain_energy?.0,
+        }
+    };
     Some(Appendage {
         name: a.name,
         name_span: a.name_span,
         root: a.root?.0,
         direction: a.direction?.0,
         line: a.line?,
-        mass_per_length: a.mass_per_length?.0,
-        polar_mass_moment: a.polar_mass_moment.map(|p| p.0),
+        model,
         fields,
-        strain_energy: a.strain_energy?.0,
         span: a.span,
     })
 }

@@ -3,7 +3,7 @@
 use super::lex::{Locator, pos};
 use crate::error::Diagnostic;
 use crate::spec::{
-    Axis, FieldSpec, LineDomain, LoadSpec, Motion, Origin, Param, PointMass, ScalarExpr, SrcSpan,
+    Axis, FieldSpec, LineDomain, LoadSpec, ModalTableRef, Motion, Origin, Param, PointMass, ScalarExpr, SrcSpan,
 };
 use proc_macro2::Span;
 use std::collections::HashSet;
@@ -70,6 +70,8 @@ pub(super) struct DraftAppendage {
     pub(super) polar_mass_moment: Option<(ScalarExpr, SrcSpan)>,
     pub(super) fields: Vec<DraftField>,
     pub(super) strain_energy: Option<(ScalarExpr, SrcSpan)>,
+    /// `modal_table = "..";` and the key's span.
+    pub(super) modal_table: Option<(ModalTableRef, SrcSpan)>,
     /// Item keys seen, parsed or not.
     pub(super) attempted: HashSet<&'static str>,
 }
