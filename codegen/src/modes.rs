@@ -137,11 +137,7 @@ fn node_slopes(s: &[f64], v: &[f64]) -> Vec<f64> {
     (0..n)
         .map(|j| {
             let c = j.clamp(1, n - 2);
-            parabola_slope(
-                [s[c - 1], s[c], s[c + 1]],
-                [v[c - 1], v[c], v[c + 1]],
-                s[j],
-            )
+            parabola_slope([s[c - 1], s[c], s[c + 1]], [v[c - 1], v[c], v[c + 1]], s[j])
         })
         .collect()
 }
@@ -292,7 +288,11 @@ impl ModeSet {
                 let t = (x - s[j]) / h;
                 let (t2, t3) = (t * t, t * t * t);
                 let basis = [
-                    [2.0 * t3 - 3.0 * t2 + 1.0, 6.0 * t2 - 6.0 * t, 12.0 * t - 6.0],
+                    [
+                        2.0 * t3 - 3.0 * t2 + 1.0,
+                        6.0 * t2 - 6.0 * t,
+                        12.0 * t - 6.0,
+                    ],
                     [t3 - 2.0 * t2 + t, 3.0 * t2 - 4.0 * t + 1.0, 6.0 * t - 4.0],
                     [-2.0 * t3 + 3.0 * t2, -6.0 * t2 + 6.0 * t, -12.0 * t + 6.0],
                     [t3 - t2, 3.0 * t2 - 2.0 * t, 6.0 * t - 2.0],

@@ -12,11 +12,11 @@
 use super::eval::{Diags, EvalError, Scope, diag, eval, negative_hint, shown};
 use super::integrate::on_line;
 use super::strain::not_positive_definite;
+use super::table::{self, ModalTable, TableStiffness};
 use super::{QUADRATIC_TOL, STRUCTURAL_ZERO, quadrature_plan};
 use crate::error::SourceError;
 use crate::modes::{ModeSet, ModeValues};
 use crate::quadrature::GaussLegendre;
-use super::table::{self, ModalTable, TableStiffness};
 use crate::spec::{
     Appendage, AppendageModel, Axis, Family, FieldKind, LoadKind, MAX_MODES, ModalTableRef,
     ScalarExpr, SpatialBodySpec,
@@ -902,7 +902,11 @@ struct Parts<'a> {
 }
 
 /// Reads and parses the table `t` names; problems go to the body (file) or to `tabling`.
-fn read_table(d: &mut Diags, tabling: &mut Tabling, t: &ModalTableRef) -> Option<(ModalTable, String, PathBuf)> {
+fn read_table(
+    d: &mut Diags,
+    tabling: &mut Tabling,
+    t: &ModalTableRef,
+) -> Option<(ModalTable, String, PathBuf)> {
     let path = t.resolve(tabling.body_path);
     let bytes = match std::fs::read(tabling.dir.join(&path)) {
         Ok(b) => b,
@@ -1045,7 +1049,10 @@ fn table_appendage(
             .filter(|&c| matches(f.kind, f.direction, &tab.modes[c]))
             .collect();
         let Family::Table { modes } = f.family else {
-            d.push(f.span, "a field of an appendage with a modal table is `table`");
+            d.push(
+                f.span,
+                "a field of an appendage with a modal table is `table`",
+            );
             return None;
         };
         let what = match f.kind {

@@ -214,7 +214,9 @@ pub fn parse_table(path: &std::path::Path, text: &str) -> Result<ModalTable, Sou
     let Some(&(hl, hs, hn)) = lines.first() else {
         err.push(
             end,
-            format!("the modal table is empty; its first row names the columns, as in {EXAMPLE_HEADER}"),
+            format!(
+                "the modal table is empty; its first row names the columns, as in {EXAMPLE_HEADER}"
+            ),
         );
         return Err(err);
     };
@@ -265,9 +267,7 @@ pub fn parse_table(path: &std::path::Path, text: &str) -> Result<ModalTable, Sou
             format!("the table has no mode column; name one per mode after `s, mass`, as in {EXAMPLE_HEADER}"),
         );
     }
-    if !has_polar
-        && let Some(m) = modes.iter().find(|m| m.kind.kind == FieldKind::Torsion)
-    {
+    if !has_polar && let Some(m) = modes.iter().find(|m| m.kind.kind == FieldKind::Torsion) {
         err.push(
             m.header,
             "a torsion mode needs the nodes' polar mass moments: add the column \
@@ -282,7 +282,8 @@ pub fn parse_table(path: &std::path::Path, text: &str) -> Result<ModalTable, Sou
     let mut freqs: Option<(Vec<f64>, bool)> = None;
     let mut matrix: Vec<Vec<f64>> = Vec::new();
     let mut label_span = None;
-    let (mut s, mut s_cells, mut mass, mut polar) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut s, mut s_cells, mut mass, mut polar) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for &(l, start, n) in &lines[1..] {
         let row = cells(l, start, n);
         if row.len() != width {
@@ -363,7 +364,11 @@ pub fn parse_table(path: &std::path::Path, text: &str) -> Result<ModalTable, Sou
                                 ),
                             );
                         }
-                        out.push(if hz { 2.0 * std::f64::consts::PI * v } else { v });
+                        out.push(if hz {
+                            2.0 * std::f64::consts::PI * v
+                        } else {
+                            v
+                        });
                     }
                 }
                 freqs = Some((out, hz));
@@ -445,9 +450,8 @@ pub fn parse_table(path: &std::path::Path, text: &str) -> Result<ModalTable, Sou
                 );
             } else if err.is_empty() {
                 let scale = (0..nm).fold(0.0f64, |m, i| m.max(matrix[i][i].abs()));
-                let symmetric = (0..nm).all(|i| {
-                    (0..nm).all(|j| (matrix[i][j] - matrix[j][i]).abs() <= 1e-12 * scale)
-                });
+                let symmetric = (0..nm)
+                    .all(|i| (0..nm).all(|j| (matrix[i][j] - matrix[j][i]).abs() <= 1e-12 * scale));
                 if !symmetric {
                     err.push(at, "the modal stiffness matrix must be symmetric");
                 } else if super::cholesky(&matrix).is_none() {
@@ -513,7 +517,7 @@ pub fn write_table(
     head.extend(modes.iter().map(|(k, _)| k.name()));
     out.push_str(&head.join(", "));
     out.push('\n');
-    let blanks = if polar.is_some() { ", , " } else { ", " };
+    let blanks = if polar.is_some() { ", , , " } else { ", , " };
     out.push_str("frequency_rad_s");
     out.push_str(blanks);
     let f: Vec<String> = frequencies_rad_s.iter().map(|v| format!("{v:?}")).collect();

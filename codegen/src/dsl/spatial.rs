@@ -340,7 +340,10 @@ fn finish_appendage(
     if tabled {
         for (item, span) in [
             ("mass_per_length", a.mass_per_length.as_ref().map(|v| v.1)),
-            ("polar_mass_moment", a.polar_mass_moment.as_ref().map(|v| v.1)),
+            (
+                "polar_mass_moment",
+                a.polar_mass_moment.as_ref().map(|v| v.1),
+            ),
             ("strain_energy", a.strain_energy.as_ref().map(|v| v.1)),
         ] {
             if let Some(span) = span {

@@ -3,7 +3,8 @@
 use super::lex::{Locator, pos};
 use crate::error::Diagnostic;
 use crate::spec::{
-    Axis, FieldSpec, LineDomain, LoadSpec, ModalTableRef, Motion, Origin, Param, PointMass, ScalarExpr, SrcSpan,
+    Axis, FieldSpec, LineDomain, LoadSpec, ModalTableRef, Motion, Origin, Param, PointMass,
+    ScalarExpr, SrcSpan,
 };
 use proc_macro2::Span;
 use std::collections::HashSet;
