@@ -321,27 +321,19 @@ pub struct Appendage {
     /// The line's axis: a body axis and its sign (`direction = -x;` is `(X, -1.0)`).
     pub direction: (Axis, f64),
     pub line: LineDomain,
-    /// Where its masses, shapes and stiffness come from.
-    pub model: AppendageModel,
+    pub mass_per_length: ScalarExpr,
+    /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5); required by
+    /// a torsion field, zero when absent.
+    pub polar_mass_moment: Option<ScalarExpr>,
     /// Transverse fields along the two body axes across the line, torsion, axial.
     pub fields: Vec<FieldSpec>,
+    pub strain_energy: ScalarExpr,
+    /// `modal_table = "tables/appendage.csv";`: the masses, shapes and stiffness come from a
+    /// modal table (`body::table`) and every field is `table`. The analytic items are then
+    /// refused by the parser, and `mass_per_length` and `strain_energy` hold `0.0` at the
+    /// table's path, which nothing reads (`polar_mass_moment` is `None`).
+    pub modal_table: Option<ModalTableRef>,
     pub span: SrcSpan,
-}
-
-/// An appendage's mass distribution and stiffness: declared expressions (analytic families
-/// integrated by quadrature), or a modal table exported from a finite-element model.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AppendageModel {
-    Analytic {
-        mass_per_length: ScalarExpr,
-        /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5);
-        /// required by a torsion field, zero when absent.
-        polar_mass_moment: Option<ScalarExpr>,
-        strain_energy: ScalarExpr,
-    },
-    /// `modal_table = "tables/appendage.csv";`: nodes, lumped masses, mode columns and
-    /// frequencies or a modal stiffness (`body::table`); every field is `table`.
-    Table(ModalTableRef),
 }
 
 /// A modal table as named in the `.body` file.
@@ -404,10 +396,7 @@ impl SpatialBodySpec {
     pub fn tables(&self) -> Vec<PathBuf> {
         self.appendages
             .iter()
-            .filter_map(|a| match &a.model {
-                AppendageModel::Table(t) => Some(t.resolve(&self.path)),
-                AppendageModel::Analytic { .. } => None,
-            })
+            .filter_map(|a| a.modal_table.as_ref().map(|t| t.resolve(&self.path)))
             .collect()
     }
 

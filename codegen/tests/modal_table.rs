@@ -460,3 +460,43 @@ fn the_build_reruns_on_the_table() {
     let e = builder.generate().unwrap_err().to_string();
     assert!(e.contains("tables/boom.csv:2:6: error"), "{e}");
 }
+
+/// The syntax: `modal_table = "..";` with its string's place, `table` fields of every kind,
+/// and the path resolved against the `.body` file's folder.
+#[test]
+fn the_declaration_names_its_table() {
+    let rel = Path::new("bodies/variants/spacecraft_table.body");
+    let src = std::fs::read_to_string(repo("bodies/variants/spacecraft_table.body")).unwrap();
+    let spec = spatial(rel, &src);
+    let r = &spec.appendages[0];
+    let t = r.modal_table.as_ref().unwrap();
+    assert_eq!(t.path, "../tables/appendage.csv");
+    assert_eq!(
+        &src[t.span.start..t.span.end],
+        "\"../tables/appendage.csv\""
+    );
+    assert_eq!((t.span.line, t.span.column), (16, 23));
+    assert_eq!(r.polar_mass_moment, None);
+    let families: Vec<_> = r.fields.iter().map(|f| (f.kind, f.family)).collect();
+    let table = quasiflex_codegen::spec::Family::Table { modes: None };
+    assert_eq!(
+        families,
+        [
+            (FieldKind::Transverse, table),
+            (FieldKind::Transverse, table),
+            (FieldKind::Torsion, table)
+        ]
+    );
+    assert_eq!(
+        spec.tables(),
+        [
+            PathBuf::from("bodies/tables/appendage.csv"),
+            PathBuf::from("bodies/tables/appendage.csv")
+        ]
+    );
+    // `..` beyond the body's folder stays.
+    assert_eq!(
+        t.resolve(Path::new("x.body")),
+        Path::new("../tables/appendage.csv")
+    );
+}

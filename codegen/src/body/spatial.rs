@@ -18,8 +18,8 @@ use crate::error::SourceError;
 use crate::modes::{ModeSet, ModeValues};
 use crate::quadrature::GaussLegendre;
 use crate::spec::{
-    Appendage, AppendageModel, Axis, Family, FieldKind, LoadKind, MAX_MODES, ModalTableRef,
-    ScalarExpr, SpatialBodySpec,
+    Appendage, Axis, Family, FieldKind, LoadKind, MAX_MODES, ModalTableRef, ScalarExpr,
+    SpatialBodySpec,
 };
 use std::ops::Range;
 use std::path::{Path, PathBuf};
@@ -690,24 +690,22 @@ fn appendage(
         order = order.max(o);
         panels = panels.max(p);
     }
-    let (mass_per_length, polar_mass_moment, strain_energy) = match &ap.model {
-        AppendageModel::Analytic {
-            mass_per_length,
-            polar_mass_moment,
-            strain_energy,
-        } => (mass_per_length, polar_mass_moment, strain_energy),
-        AppendageModel::Table(t) => {
-            let out = Parts {
-                n,
-                points,
-                rotary,
-                mode_dirs,
-                coord_names,
-                k_blocks,
-            };
-            return table_appendage(d, tabling, ap, t, root, axis, (a, b), out);
-        }
-    };
+    if let Some(t) = &ap.modal_table {
+        let out = Parts {
+            n,
+            points,
+            rotary,
+            mode_dirs,
+            coord_names,
+            k_blocks,
+        };
+        return table_appendage(d, tabling, ap, t, root, axis, (a, b), out);
+    }
+    let (mass_per_length, polar_mass_moment, strain_energy) = (
+        &ap.mass_per_length,
+        &ap.polar_mass_moment,
+        &ap.strain_energy,
+    );
     let rule = GaussLegendre::new(order).composite(a, b, panels);
     let mut mu = Vec::with_capacity(rule.len());
     let mut jp = Vec::with_capacity(rule.len());
@@ -991,6 +989,7 @@ fn table_appendage(
     let matches = |kind: FieldKind, dir: Axis, m: &table::TableMode| {
         m.kind.kind == kind && (kind != FieldKind::Transverse || m.kind.axis == dir)
     };
+    let mut unmatched = false;
     for (c, m) in tab.modes.iter().enumerate() {
         if m.kind.kind == FieldKind::Transverse && m.kind.axis == line_axis {
             te.push(
@@ -1004,7 +1003,9 @@ fn table_appendage(
                     axis_name(line_axis)
                 ),
             );
-        } else if !ap.fields.iter().any(|f| matches(f.kind, f.direction, m)) {
+        } else if !ap.fields.iter().any(|f| matches(f.kind, f.direction, m))
+            && !tab.modes[..c].iter().any(|o| o.kind == m.kind)
+        {
             let decl = match m.kind.kind {
                 FieldKind::Transverse => format!("transverse({})", axis_name(m.kind.axis)),
                 FieldKind::Torsion => "torsion".into(),
@@ -1024,8 +1025,11 @@ fn table_appendage(
                     ap.name
                 ),
             );
-            return None;
+            unmatched = true;
         }
+    }
+    if unmatched {
+        return None;
     }
     if !te.is_empty() {
         tabling.errors.push(te);
@@ -1044,6 +1048,7 @@ fn table_appendage(
     let first_coord = *n;
     let mut fields = Vec::new();
     let mut chosen: Vec<usize> = Vec::new();
+    let mut short = false;
     for f in &ap.fields {
         let cols: Vec<usize> = (0..tab.modes.len())
             .filter(|&c| matches(f.kind, f.direction, &tab.modes[c]))
@@ -1082,7 +1087,8 @@ fn table_appendage(
                     }
                 ),
             );
-            return None;
+            short = true;
+            continue;
         }
         let cols = &cols[..count];
         chosen.extend_from_slice(cols);
@@ -1107,6 +1113,9 @@ fn table_appendage(
             modes: ModeSet::tabulated(a, b, s.clone(), values),
         });
         *n += count;
+    }
+    if short {
+        return None;
     }
     let na = *n - first_coord;
     let polar = tab.polar.clone().unwrap_or_else(|| vec![0.0; s.len()]);

@@ -161,10 +161,10 @@ pub fn invalid_utf8(bytes: &[u8]) -> Option<SrcSpan> {
 fn number(c: &Cell, what: &str, err: &mut SourceError) -> Option<f64> {
     match c.text.parse::<f64>() {
         Ok(v) if v.is_finite() => Some(v),
-        Ok(v) => {
+        Ok(_) => {
             err.push(
                 c.span,
-                format!("{what} must be a finite number (it is `{}`, {v})", c.text),
+                format!("{what} must be a finite number, not `{}`", c.text),
             );
             None
         }

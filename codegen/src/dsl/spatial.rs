@@ -7,8 +7,8 @@ use super::state::{Draft, DraftAppendage, DraftOrigin, HubInertia};
 use super::suggest::{did_you_mean, list};
 use crate::error::Diagnostic;
 use crate::spec::{
-    Appendage, AppendageModel, Axis, Family, FieldKind, LoadKind, Origin, SpatialBodySpec,
-    SpatialHub, SrcSpan,
+    Appendage, Axis, Family, FieldKind, LoadKind, Origin, ScalarExpr, SpatialBodySpec, SpatialHub,
+    SrcSpan,
 };
 use std::path::Path;
 
@@ -533,14 +533,18 @@ fn finish_appendage(
             out,
         );
     }
-    let model = if tabled {
-        AppendageModel::Table(a.modal_table?.0)
+    let (mass_per_length, polar_mass_moment, strain_energy, modal_table) = if tabled {
+        // The table has them; the parser refused any that were declared.
+        let t = a.modal_table?.0;
+        let zero = ScalarExpr::Num(0.0, t.span);
+        (zero.clone(), None, zero, Some(t))
     } else {
-        AppendageModel::Analytic {
-            mass_per_length: a.mass_per_length?.0,
-            polar_mass_moment: a.polar_mass_moment.map(|p| p.0),
-            strain_energy: a.strain_energy?.0,
-        }
+        (
+            a.mass_per_length?.0,
+            a.polar_mass_moment.map(|p| p.0),
+            a.strain_energy?.0,
+            None,
+        )
     };
     Some(Appendage {
         name: a.name,
@@ -548,8 +552,11 @@ fn finish_appendage(
         root: a.root?.0,
         direction: a.direction?.0,
         line: a.line?,
-        model,
+        mass_per_length,
+        polar_mass_moment,
         fields,
+        strain_energy,
+        modal_table,
         span: a.span,
     })
 }
