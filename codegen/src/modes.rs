@@ -451,4 +451,42 @@ mod tests {
         assert_eq!(v.dphi, vec![0.5, 0.375, 0.25]);
         assert_eq!(v.ddphi, vec![0.5, 0.75, 0.75]);
     }
+
+    /// Tabulated shapes: the nodes' values exactly; a quadratic (on uneven nodes) exactly
+    /// everywhere, value, slope and curvature, since the three-point slopes are exact for it;
+    /// sin at third order between nodes.
+    #[test]
+    fn tabulated_shapes_interpolate() {
+        let s = vec![0.0, 0.3, 0.5, 1.1, 1.6, 2.0];
+        let q = |x: f64| 1.0 - 2.0 * x + 0.75 * x * x;
+        let set = ModeSet::tabulated(0.0, 2.0, s.clone(), vec![s.iter().map(|&x| q(x)).collect()]);
+        for &x in &s {
+            assert_eq!(set.eval(x).phi[0], q(x));
+        }
+        for k in 0..=40 {
+            let x = 2.0 * k as f64 / 40.0;
+            let v = set.eval(x);
+            assert!((v.phi[0] - q(x)).abs() < 1e-14, "{x}");
+            assert!((v.dphi[0] - (-2.0 + 1.5 * x)).abs() < 1e-13, "{x}");
+            assert!((v.ddphi[0] - 1.5).abs() < 1e-12, "{x}");
+        }
+        let err = |n: usize| {
+            let s: Vec<f64> = (0..=n).map(|j| 2.0 * j as f64 / n as f64).collect();
+            let set = ModeSet::tabulated(
+                0.0,
+                2.0,
+                s.clone(),
+                vec![s.iter().map(|x| x.sin()).collect()],
+            );
+            (0..200)
+                .map(|k| 2.0 * (k as f64 + 0.5) / 200.0)
+                .map(|x| (set.eval(x).phi[0] - x.sin()).abs())
+                .fold(0.0, f64::max)
+        };
+        let order = (err(10) / err(40)).log(4.0);
+        assert!((2.8..3.3).contains(&order), "{order}");
+        // A table family without nodes is zero.
+        let none = ModeSet::new(Family::Table { modes: Some(2) }, 0.0, 1.0);
+        assert_eq!(none.eval(0.5).phi, vec![0.0, 0.0]);
+    }
 }
