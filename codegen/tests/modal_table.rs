@@ -4,6 +4,9 @@
 //! body's at second order in the node spacing; the committed example table is exactly that
 //! sample at N = 100; generation from a table is deterministic and the build reruns on it.
 
+// Index loops over modes and matrices read like the formulas.
+#![allow(clippy::needless_range_loop)]
+
 use quasiflex_codegen::Builder;
 use quasiflex_codegen::body::table::{ColumnKind, parse_table, write_table};
 use quasiflex_codegen::body::{SpatialIntegrals, integrate_spatial};
@@ -395,7 +398,7 @@ fn generation_from_a_table_is_deterministic() {
     }
     let line = format!("bodies/tables/appendage.csv (fnv1a {h:016x})");
     assert!(
-        a.contains(&format!("Appendage `right` from the modal table ")),
+        a.contains("Appendage `right` from the modal table "),
         "{}",
         &a[..600]
     );
