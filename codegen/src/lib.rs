@@ -1,7 +1,7 @@
 //! quasiflex-codegen: from a declared flexible body to specialised Rust equations of motion.
 //!
 //! Owns the stages of [`pipeline`], in order: the DSL (`dsl`, `spec`), body integrals by
-//! quadrature (`body`, `modes`, `quadrature`), the symbolic engine (`expr`), Lagrange's
+//! quadrature or from a modal table (`body`, `body::table`, `modes`, `quadrature`), the symbolic engine (`expr`), Lagrange's
 //! equations and the perturbation split (`lagrange`), code emission (`emit`, `generate`) with
 //! the runtime glue of each motion kind (`glue`), and the public build API (`Builder`), which
 //! also writes the registry of a build's bodies. It must not depend on the runtime crate nor do numerics at

@@ -1,7 +1,9 @@
 //! Body integrals of a declared line body by composite Gauss–Legendre quadrature (THEORY 2.1,
 //! planar form S1): parameters are evaluated, the body is checked (mass, stations, strain
 //! energy, independence of the admissible functions from the rigid motions), and the mass and
-//! stiffness integrals are summed over quadrature points that later stages can reuse.
+//! stiffness integrals are summed over quadrature points that later stages can reuse. A
+//! spatial appendage may instead be read from a modal table (`table`): its nodes are the
+//! points, with the table's masses, shapes and stiffness.
 // Index loops over modes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
