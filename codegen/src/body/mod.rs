@@ -1,7 +1,9 @@
 //! Body integrals of a declared line body by composite Gauss–Legendre quadrature (THEORY 2.1,
 //! planar form S1): parameters are evaluated, the body is checked (mass, stations, strain
 //! energy, independence of the admissible functions from the rigid motions), and the mass and
-//! stiffness integrals are summed over quadrature points that later stages can reuse.
+//! stiffness integrals are summed over quadrature points that later stages can reuse. A
+//! spatial appendage may instead be read from a modal table (`table`): its nodes are the
+//! points, with the table's masses, shapes and stiffness.
 // Index loops over modes read like the formulas they implement.
 #![allow(clippy::needless_range_loop)]
 
@@ -11,6 +13,7 @@ mod integrate;
 mod linalg;
 mod spatial;
 mod strain;
+pub mod table;
 #[cfg(test)]
 mod tests;
 
@@ -21,7 +24,7 @@ pub use integrate::{integrate, integrate_variant};
 pub(crate) use linalg::cholesky;
 pub use spatial::{
     AppendageInfo, FieldInfo, RigidHub, RotaryPoint, SpatialIntegrals, SpatialLoad,
-    SpatialLoadKind, SpatialPoint, integrate_spatial,
+    SpatialLoadKind, SpatialPoint, TableSource, integrate_spatial, integrate_spatial_in,
 };
 
 /// Largest number of modes accepted per field (the parser's limit too, from `spec`): it also
@@ -49,7 +52,8 @@ pub fn quadrature_plan(family: Family) -> (usize, usize) {
         Family::Polynomial { .. } => (n + 3).clamp(8, 20),
         Family::FreeFreeBeam { .. }
         | Family::ClampedFreeBeam { .. }
-        | Family::ClampedFreeRod { .. } => 8,
+        | Family::ClampedFreeRod { .. }
+        | Family::Table { .. } => 8,
     };
     (order, 4 * n + 8)
 }
