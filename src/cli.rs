@@ -30,6 +30,14 @@ enum Command {
         /// declares `stiffening: geometric;`).
         #[arg(long)]
         stiffening: bool,
+        /// Print, instead of the code, each generated function's operation counts after and
+        /// before sharing and its bytes, and the module's size (compile time: `cargo bench -p
+        /// quasiflex-bench --bench compile`).
+        #[arg(long)]
+        stats: bool,
+        /// Generate with this many modes in every field instead of the declared count.
+        #[arg(long)]
+        modes: Option<usize>,
     },
     /// Compare generated, hand-derived and printed equations (17)-(23) at random states.
     Check {
@@ -73,7 +81,17 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
             body,
             equations_only,
             stiffening,
-        } => crate::expand::run(&body, equations_only, stiffening),
+            stats,
+            modes,
+        } => crate::expand::run(
+            &body,
+            crate::expand::Options {
+                equations_only,
+                stiffening,
+                stats,
+                modes,
+            },
+        ),
         Command::Check { body, states } => crate::check::run(registry, &body, states),
         Command::Run(args) => crate::run::run(registry, &args),
         Command::Chart(args) => crate::chart::run(registry, &args),

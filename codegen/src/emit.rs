@@ -136,6 +136,10 @@ pub struct RustModule {
     /// How body constants are spelled in code (`PHI_BAR[2]`), as parsed expressions.
     const_paths: BTreeMap<Sym, Result<Expr, String>>,
     ops: Vec<(String, OpCount)>,
+    /// Per function, in the order of `ops`: its operations with nothing shared.
+    unshared: Vec<f64>,
+    /// Per function: its bytes in the rendered file.
+    fn_bytes: Vec<(String, usize)>,
 }
 
 /// A float literal that round-trips exactly (`{:?}` is the shortest exact form; it uses an
@@ -317,28 +321,12 @@ impl RustModule {
         let item = em.emit(&mut self.items)?;
         self.items.push(Piece::Built(Box::new(item)));
         self.ops.push((spec.name.clone(), em.ops));
+        self.unshared.push(em.unshared);
         Ok(em.ops)
     }
 
     /// The formatted file. Takes the items: render a module once.
     pub fn render(&mut self) -> Result<String, EmitError> {
-        let mut items = Vec::with_capacity(self.items.len());
-        for piece in std::mem::take(&mut self.items) {
-            match piece {
-                Piece::Tokens(t) => {
-                    let file: syn::File =
-                        syn::parse2(t).map_err(|e| EmitError::Syntax(e.to_string()))?;
-                    items.extend(file.items);
-                }
-                Piece::Built(item) => items.push(*item),
-            }
-        }
-        let file = syn::File {
-            shebang: None,
-            frontmatter: None,
-            attrs: Vec::new(),
-            items,
-        };
         let mut out = String::new();
         for h in &self.header {
             out.push_str("// ");
@@ -346,9 +334,68 @@ impl RustModule {
             out.push('\n');
         }
         out.push('\n');
-        out.push_str(&prettyplease::unparse(&file));
+        // Item by item (prettyplease prints a file as its items one after the other), so
+        // that each emitted function's share of the file is known.
+        self.fn_bytes.clear();
+        for piece in std::mem::take(&mut self.items) {
+            let (items, function) = match piece {
+                Piece::Tokens(t) => {
+                    let file: syn::File =
+                        syn::parse2(t).map_err(|e| EmitError::Syntax(e.to_string()))?;
+                    (file.items, None)
+                }
+                Piece::Built(item) => {
+                    let function = match &*item {
+                        syn::Item::Fn(f) => Some(f.sig.ident.to_string()),
+                        _ => None,
+                    };
+                    (vec![*item], function)
+                }
+            };
+            let text = prettyplease::unparse(&syn::File {
+                shebang: None,
+                frontmatter: None,
+                attrs: Vec::new(),
+                items,
+            });
+            if let Some(name) = function {
+                self.fn_bytes.push((name, text.len()));
+            }
+            out.push_str(&text);
+        }
         Ok(out)
     }
+
+    /// Per emitted function: its operations as emitted (after sharing), as a tree (every
+    /// shared subexpression written out where it is used: before sharing) and its bytes in
+    /// the rendered file (0 before [`RustModule::render`]).
+    pub fn function_stats(&self) -> Vec<FnStats> {
+        self.ops
+            .iter()
+            .zip(&self.unshared)
+            .map(|((name, ops), &unshared)| FnStats {
+                name: name.clone(),
+                ops: *ops,
+                unshared,
+                bytes: self
+                    .fn_bytes
+                    .iter()
+                    .find(|(n, _)| n == name)
+                    .map_or(0, |(_, b)| *b),
+            })
+            .collect()
+    }
+}
+
+/// Size of one emitted function, see [`RustModule::function_stats`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct FnStats {
+    pub name: String,
+    pub ops: OpCount,
+    /// Arithmetic operations (adds, multiplications, divisions, calls) with nothing shared;
+    /// a float because a DAG's tree can be astronomically large.
+    pub unshared: f64,
+    pub bytes: usize,
 }
 
 /// Emission state for one function.
@@ -359,6 +406,7 @@ struct FnEmitter<'a> {
     /// Nodes bound to a local name (`let`s and argument components).
     names: HashMap<Id, Ident>,
     ops: OpCount,
+    unshared: f64,
 }
 
 impl<'a> FnEmitter<'a> {
@@ -373,6 +421,7 @@ impl<'a> FnEmitter<'a> {
             const_paths,
             names: HashMap::new(),
             ops: OpCount::default(),
+            unshared: 0.0,
         }
     }
 
@@ -422,6 +471,8 @@ impl<'a> FnEmitter<'a> {
                 }
             }
         }
+
+        self.unshared = self.tree_ops(&order, &roots);
 
         // Arguments: bind the components that are used.
         let mut params = Vec::new();
@@ -611,6 +662,52 @@ impl<'a> FnEmitter<'a> {
         })?;
         f.block.stmts = body;
         Ok(syn::Item::Fn(f))
+    }
+
+    /// The operations of `roots` written as trees, counted as [`FnEmitter::expr`] counts
+    /// them (a square or cube repeats its base); `order` is their DAG, children first.
+    fn tree_ops(&self, order: &[Id], roots: &[Id]) -> f64 {
+        let a = self.arena;
+        let mut cost: HashMap<Id, f64> = HashMap::with_capacity(order.len());
+        let power = |cost: &HashMap<Id, f64>, b: &Id, k: i32| {
+            let k = k.abs();
+            if k <= 3 {
+                f64::from(k - 1) + f64::from(k) * cost[b]
+            } else {
+                1.0 + cost[b]
+            }
+        };
+        for &id in order {
+            let c = match a.node(id) {
+                Node::Const(_) | Node::Sym(_) => 0.0,
+                Node::Add(xs) => xs.iter().fold((xs.len() - 1) as f64, |t, x| t + cost[x]),
+                Node::Mul(xs) => {
+                    let factors: Vec<&Id> =
+                        xs.iter().filter(|x| a.as_const(**x).is_none()).collect();
+                    let has_coeff = factors.len() < xs.len()
+                        && a.as_const(xs[0]).is_some_and(|c| c.abs() != 1.0);
+                    let (mut num, mut den, mut inner) = (usize::from(has_coeff), 0usize, 0.0);
+                    for f in factors {
+                        match a.node(*f) {
+                            Node::Pow(b, k) if *k < 0 => {
+                                den += 1;
+                                inner += power(&cost, b, *k);
+                            }
+                            _ => {
+                                num += 1;
+                                inner += cost[f];
+                            }
+                        }
+                    }
+                    let muls = num.max(1) - 1 + den.saturating_sub(1);
+                    muls as f64 + f64::from(u8::from(den > 0)) + inner
+                }
+                Node::Pow(b, k) => power(&cost, b, *k) + f64::from(u8::from(*k < 0)),
+                Node::Call(_, x) => 1.0 + cost[x],
+            };
+            cost.insert(id, c);
+        }
+        roots.iter().fold(0.0, |t, r| t + cost[r])
     }
 
     /// For every node under the outputs, whether the compiler can evaluate it: no calls, only
@@ -912,5 +1009,17 @@ mod tests {
         assert!(!text.contains("out[1]"), "{text}");
         assert_eq!(ops.calls, 1);
         assert_eq!(ops.lets, 1);
+
+        // Shared: one add, one sin, two muls. Written out: (x + y).sin() twice, each times a
+        // symbol: two adds, two sins, two muls. The function's bytes are its slice of the file.
+        let stats = m.function_stats();
+        assert_eq!(stats.len(), 1);
+        assert_eq!(ops.adds + ops.muls + ops.divs + ops.calls, 4);
+        assert_eq!(stats[0].unshared, 6.0);
+        let start = text
+            .find("///doc")
+            .or_else(|| text.find("/// doc"))
+            .unwrap();
+        assert_eq!(stats[0].bytes, text.len() - start, "{text}");
     }
 }

@@ -3,7 +3,7 @@
 //! equations (17)–(23) are checked against.
 
 use crate::body::BodyIntegrals;
-use crate::emit::{Arg, EmitError, FnSpec, OpCount, Output, RustModule, Shape};
+use crate::emit::{Arg, EmitError, FnSpec, FnStats, OpCount, Output, RustModule, Shape};
 use crate::expr::{Arena, Id, Sym};
 use crate::glue::Naming;
 use crate::lagrange::{Form, PlanarModel};
@@ -18,6 +18,8 @@ pub struct GeneratedModule {
     /// Operation count per emitted function, in emission order.
     pub ops: Vec<(String, OpCount)>,
     pub total: OpCount,
+    /// Per emitted function: operations after and before sharing, bytes in `code`.
+    pub functions: Vec<FnStats>,
 }
 
 fn vec_arg(name: &str, syms: &[Sym]) -> Arg {
@@ -567,6 +569,7 @@ pub fn emit_planar(
         code,
         ops: module.op_counts().to_vec(),
         total: module.total_ops(),
+        functions: module.function_stats(),
     })
 }
 
@@ -728,5 +731,6 @@ pub fn emit_spatial(
         code,
         ops: module.op_counts().to_vec(),
         total: module.total_ops(),
+        functions: module.function_stats(),
     })
 }

@@ -55,6 +55,8 @@ pub struct Emitted {
     pub code: String,
     /// Total operation count of the emitted functions.
     pub ops: OpCount,
+    /// Per emitted function: operations after and before sharing, and bytes.
+    pub functions: Vec<crate::emit::FnStats>,
 }
 
 /// The module name of a body file: its stem (`-` becomes `_`).
@@ -254,6 +256,7 @@ impl Derived {
             naming,
             code: g.code,
             ops: g.total,
+            functions: g.functions,
         })
     }
 }
@@ -382,6 +385,7 @@ impl SpatialDerived {
             naming,
             code: g.code,
             ops: g.total,
+            functions: g.functions,
         })
     }
 }

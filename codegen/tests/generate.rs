@@ -38,3 +38,44 @@ fn generated_code_snapshots() {
         insta::assert_snapshot!(name, code);
     }
 }
+
+/// Uses of a constant in the generated functions (its declaration not counted).
+fn uses(code: &str, name: &str) -> usize {
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    code.match_indices(name)
+        .filter(|(i, _)| {
+            let before = code[..*i].chars().next_back();
+            let after = code[i + name.len()..].chars().next();
+            !before.is_some_and(is_word) && !after.is_some_and(is_word)
+        })
+        .filter(|(i, _)| !code[..*i].ends_with("pub const "))
+        .count()
+}
+
+/// With the body frame at the mass centre the first moment S_o is zero, and the derivation
+/// drops its terms (structural zeros are the number 0, not a constant multiplied at run time):
+/// no generated function mentions it. The end-origin and offset bodies, where it is not zero,
+/// use it, so the check can fail.
+#[test]
+fn first_moment_terms_are_absent_at_the_mass_centre() {
+    let (_, centred) = shipped("planar_beam");
+    assert_eq!(uses(&centred, "S_O"), 0);
+    let (_, end) = shipped("planar_beam_end");
+    assert!(uses(&end, "S_O") > 10, "{}", uses(&end, "S_O"));
+
+    // Spatial: the spacecraft's frame is at its mass centre (hub centred, appendages
+    // symmetric), so not one first-moment component is even declared; the offset variant's
+    // x component is −m·1 m.
+    let (_, spacecraft) = shipped("spacecraft");
+    for k in 0..3 {
+        let name = format!("S_O_{k}");
+        assert!(
+            !spacecraft.contains(&format!("pub const {name}:")),
+            "{name}"
+        );
+        assert_eq!(uses(&spacecraft, &name), 0, "{name}");
+    }
+    let (_, offset) = shipped("spacecraft_offset");
+    assert!(offset.contains("pub const S_O_0: f64 = -436.0;"));
+    assert!(uses(&offset, "S_O_0") > 10, "{}", uses(&offset, "S_O_0"));
+}
