@@ -46,6 +46,9 @@ enum Command {
     Chart(crate::chart::ChartArgs),
     /// Stability maps: step (or tolerance) x a scene parameter, each cell classed by outcome.
     Stability(crate::stability::StabilityArgs),
+    /// Run a grid of scene variants across cores, one summary CSV row per case; shard it over
+    /// machines (`--shard K/N`, `--merge`), resume it after an interruption (`--resume`).
+    Sweep(crate::sweep::SweepArgs),
     /// List the bodies of this build (registry names, mode counts, loads).
     Bodies,
 }
@@ -78,6 +81,7 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
         Command::Run(args) => crate::run::run(registry, &args),
         Command::Chart(args) => crate::chart::run(registry, &args),
         Command::Stability(args) => crate::stability::run(registry, &args),
+        Command::Sweep(args) => crate::sweep::run(registry, &args),
         Command::Bodies => {
             for b in registry.bodies() {
                 let info = b.info();
@@ -94,6 +98,11 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<crate::sweep::Interrupted>().is_some() => {
+            eprintln!("{e}");
+            // The shell's status for a process stopped by SIGINT.
+            ExitCode::from(130)
+        }
         Err(e) => {
             // A source error already reads `file:line:col: error: …` with an excerpt.
             if e.downcast_ref::<quasiflex_codegen::error::SourceError>()

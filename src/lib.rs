@@ -11,7 +11,7 @@
 //! }
 //! ```
 //!
-//! Owns the CLI (`run`, `chart`, `stability`, `expand`, `check`), scene runs and their reports; it must not
+//! Owns the CLI (`run`, `chart`, `stability`, `sweep`, `expand`, `check`), scene runs and their reports; it must not
 //! re-implement physics that belongs to a crate (derivation: `quasiflex-codegen`; integration:
 //! `quasiflex-runtime`; reference equations: `quasiflex-bodies::hand`) nor name a body: bodies
 //! come from the registry it is given.
@@ -25,5 +25,6 @@ pub mod plots;
 pub mod record;
 pub mod run;
 pub mod stability;
+pub mod sweep;
 
 pub use cli::main;

@@ -38,14 +38,26 @@ pub fn load_scene(
 ) -> anyhow::Result<(Scene, &'static dyn Body, String)> {
     let path = file.display().to_string();
     let text = fs::read_to_string(file).with_context(|| format!("reading scene {path}"))?;
-    let scene = Scene::from_toml_str(&text, &path)?;
+    let (scene, body) = scene_from_str(registry, &text, &path)?;
+    Ok((scene, body, path))
+}
+
+/// Parses scene text (`path` names it in errors) and finds its body in the registry: every
+/// check `run` makes before integrating, but the body's own ([`Scene::validate_body`], which
+/// [`simulate`] makes). Errors about the scene are [`quasiflex_runtime::SceneError`]s.
+pub fn scene_from_str(
+    registry: &Registry,
+    text: &str,
+    path: &str,
+) -> anyhow::Result<(Scene, &'static dyn Body)> {
+    let scene = Scene::from_toml_str(text, path)?;
     if scene.stiffening
         && registry.get(&scene.body).is_some()
         && registry.get(&scene.module()).is_none()
     {
         return Err(scene
             .error_at(
-                &path,
+                path,
                 "stiffening",
                 format!(
                     "the body `{}` has no variant with geometric stiffening: declare `stiffening: geometric;` in its .body file",
@@ -59,7 +71,7 @@ pub fn load_scene(
         let hint = did_you_mean(&scene.body, &names)
             .map_or(String::new(), |n| format!("did you mean `{n}`? "));
         scene.error_at(
-            &path,
+            path,
             "body",
             format!(
                 "unknown body `{}`; {hint}the bodies of this build are: {}",
@@ -68,7 +80,7 @@ pub fn load_scene(
             ),
         )
     })?;
-    Ok((scene, body, path))
+    Ok((scene, body))
 }
 
 pub fn run(registry: &Registry, args: &RunArgs) -> anyhow::Result<()> {
@@ -169,7 +181,7 @@ pub struct Simulation {
 
 /// Whether any of the scene's loads on `body` is non-zero at an output time (energy and
 /// momentum then change by the loads' work and impulse).
-fn loaded(scene: &Scene, body: &dyn Body) -> bool {
+pub(crate) fn loaded(scene: &Scene, body: &dyn Body) -> bool {
     let loads = scene.load_set(body.info().loads);
     let mut u = vec![0.0; loads.len()];
     scene.output_times().iter().any(|&t| {
