@@ -346,17 +346,16 @@ fn set(t: &mut Table, parts: &[String], v: Value) -> Result<(), String> {
     Ok(())
 }
 
-/// The scene file's path, its base scene and body, its TOML and the grid's axes.
-pub struct Parsed {
+/// The scene file's path, its scene as written, its TOML and the grid's axes.
+pub(crate) struct Parsed {
     pub path: String,
     pub scene: Scene,
-    pub body: &'static dyn Body,
     pub table: Table,
     pub axes: Vec<Axis>,
 }
 
 /// Reads the scene file (checked as `run` checks it) and parses the `--vary` arguments.
-pub fn parse(registry: &Registry, file: &Path, vary: &[String]) -> anyhow::Result<Parsed> {
+pub(crate) fn parse(registry: &Registry, file: &Path, vary: &[String]) -> anyhow::Result<Parsed> {
     let (scene, body, path) = crate::run::load_scene(registry, file)?;
     scene.validate_body(&path, body.info())?;
     let text = std::fs::read_to_string(file).with_context(|| format!("reading scene {path}"))?;
@@ -426,7 +425,6 @@ pub fn parse(registry: &Registry, file: &Path, vary: &[String]) -> anyhow::Resul
     Ok(Parsed {
         path,
         scene,
-        body,
         table,
         axes,
     })
@@ -434,7 +432,7 @@ pub fn parse(registry: &Registry, file: &Path, vary: &[String]) -> anyhow::Resul
 
 impl Parsed {
     /// The number of cases.
-    pub fn len(&self) -> usize {
+    pub fn count(&self) -> usize {
         self.axes.iter().map(|a| a.values.len()).product()
     }
 

@@ -161,7 +161,7 @@ impl Grid {
     /// reported before a case runs.
     pub fn new(registry: &Registry, scene: &Path, vary: &[String]) -> anyhow::Result<Grid> {
         let parsed: Parsed = grid::parse(registry, scene, vary)?;
-        let cases: Vec<Case> = (0..parsed.len())
+        let cases: Vec<Case> = (0..parsed.count())
             .map(|i| parsed.case(registry, i))
             .collect::<anyhow::Result<_>>()?;
         let mut rigid: Vec<&'static str> = Vec::new();
