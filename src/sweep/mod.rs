@@ -139,14 +139,13 @@ fn fnv1a(bytes: &[u8], mut h: u64) -> u64 {
     h
 }
 
-/// A sweep's cases, each scene checked, ready to run.
+/// A sweep's cases, each scene checked, ready to run. A case's scene is built again where it
+/// runs, so that a grid of millions of cases does not hold millions of scenes.
 pub struct Grid {
-    /// The scene file as errors and warnings name it.
-    pub path: String,
+    registry: Registry,
+    parsed: Parsed,
     /// The varied keys (CSV columns after `case`).
     pub keys: Vec<String>,
-    /// Every case, in index order.
-    pub cases: Vec<Case>,
     /// Rigid coordinates of the cases' bodies, in order of first appearance (`final_*`).
     rigid: Vec<&'static str>,
     /// The CSV header line.
@@ -157,16 +156,17 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// Reads `scene`, parses `vary` and builds and checks every case's scene: any error is
-    /// reported before a case runs.
+    /// Reads `scene`, parses `vary` and builds and checks every case's scene (in parallel):
+    /// any error, the first case's in index order, is reported before a case runs.
     pub fn new(registry: &Registry, scene: &Path, vary: &[String]) -> anyhow::Result<Grid> {
         let parsed: Parsed = grid::parse(registry, scene, vary)?;
-        let cases: Vec<Case> = (0..parsed.count())
-            .map(|i| parsed.case(registry, i))
-            .collect::<anyhow::Result<_>>()?;
+        let bodies: Vec<anyhow::Result<&'static dyn quasiflex_runtime::Body>> = (0..parsed.count())
+            .into_par_iter()
+            .map(|i| parsed.case(registry, i).map(|c| c.body))
+            .collect();
         let mut rigid: Vec<&'static str> = Vec::new();
-        for c in &cases {
-            let info = c.body.info();
+        for b in bodies {
+            let info = b?.info();
             for name in &info.coordinates[..info.rigid_coordinates] {
                 if !rigid.contains(name) {
                     rigid.push(name);
@@ -186,21 +186,26 @@ impl Grid {
         }
         h = fnv1a(header.as_bytes(), h);
         Ok(Grid {
-            path: parsed.path,
+            registry: *registry,
+            parsed,
             keys,
-            cases,
             rigid,
             header,
             fingerprint: h,
         })
     }
 
+    /// The scene file as errors and warnings name it.
+    pub fn path(&self) -> &str {
+        &self.parsed.path
+    }
+
     pub fn len(&self) -> usize {
-        self.cases.len()
+        self.parsed.count()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.cases.is_empty()
+        self.len() == 0
     }
 
     /// The number of fields of a row.
@@ -208,9 +213,16 @@ impl Grid {
         row::header(&self.keys, &self.rigid).len()
     }
 
+    /// Case `index`: its values, scene and body.
+    pub fn case(&self, index: usize) -> anyhow::Result<Case> {
+        self.parsed.case(&self.registry, index)
+    }
+
     /// Runs case `index`: its CSV line, or `None` if `stop` was set before it finished.
-    pub fn run_case(&self, index: usize, stop: &AtomicBool) -> Option<String> {
-        row::run_case(&self.cases[index], &self.path, &self.rigid, stop)
+    pub fn run_case(&self, index: usize, stop: &AtomicBool) -> anyhow::Result<Option<String>> {
+        // Checked by `new`: building it again cannot fail but for a bug.
+        let case = self.case(index)?;
+        Ok(row::run_case(&case, self.path(), &self.rigid, stop))
     }
 
     /// Runs `indices` on `jobs` threads (default: rayon's), calling `done` with each finished
@@ -232,7 +244,7 @@ impl Grid {
                 .par_iter()
                 .with_max_len(1)
                 .map(|&i| {
-                    let line = self.run_case(i, stop);
+                    let line = self.run_case(i, stop)?;
                     if let Some(l) = &line
                         && let Err(e) = done(l)
                     {

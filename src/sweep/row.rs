@@ -169,8 +169,9 @@ pub fn run_case(case: &Case, path: &str, rigid: &[&str], stop: &AtomicBool) -> O
             f.push(s.stats.rejected.to_string());
             f.push(s.stats.rhs_evals.to_string());
             f.push(num(probe.e - probe.e0.unwrap_or(f64::NAN)));
-            // Under loads the energy changes by their work: no drift to report.
-            let free = !crate::run::loaded(scene, case.body);
+            // Under loads or a prescribed motion the energy changes by their work: no drift
+            // to report.
+            let free = !scene.prescribed.is_active() && !crate::run::loaded(scene, case.body);
             let drift = probe.monitor.as_ref().map(|m| m.max().energy);
             f.push(match drift {
                 Some(d) if free => num(d),
