@@ -506,3 +506,36 @@ fn bad_vary_arguments_are_located_errors_before_any_case_runs() {
         ],
     );
 }
+
+#[test]
+fn a_spatial_sweep_reports_the_attitude_and_the_free_drift() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/torque_free.toml");
+    let out = dir.path().join("spin.csv");
+    let grid = [
+        "--vary",
+        "initial.omega=[0.01,0.3,0.02],[0.0,0.0,0.3]",
+        "--vary",
+        "duration=20",
+    ];
+    ok(&sweep_args(&scene, &grid, &out, &[]));
+    let rows = rows(&std::fs::read(&out).unwrap());
+    assert_eq!(rows.len(), 2);
+    let e = |r: &BTreeMap<String, String>| -> [f64; 4] {
+        std::array::from_fn(|k| r[&format!("final_e{k}")].parse().unwrap())
+    };
+    for r in &rows {
+        assert_eq!(r["status"], "ok", "{r:?}");
+        assert_eq!(r["t_end"], "20");
+        // Torque-free: the energy is an invariant, and its drift is reported.
+        let drift: f64 = r["energy_drift"].parse().unwrap();
+        assert!(drift < 1e-12, "{r:?}");
+        let norm: f64 = e(r).iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!((norm - 1.0).abs() < 1e-12, "{r:?}");
+    }
+    // A spin of 0.3 rad/s about the body z axis for 20 s: e = (cos 3, 0, 0, sin 3).
+    assert_eq!(rows[1]["initial.omega"], "[0.0, 0.0, 0.3]");
+    let [e0, e1, e2, e3] = e(&rows[1]);
+    assert!((e0 - 3f64.cos()).abs() < 1e-10 && (e3 - 3f64.sin()).abs() < 1e-10);
+    assert!(e1.abs() < 1e-12 && e2.abs() < 1e-12, "{:?}", rows[1]);
+}
