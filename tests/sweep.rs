@@ -380,29 +380,33 @@ fn killed_and_interrupted_sweeps_resume_to_the_uninterrupted_bytes() {
     }
     resume(&scene, &out, journalled.len(), &reference);
 
-    // SIGINT: a clean stop with status 130, the journal and nothing under the final name.
-    let out = dir.path().join("interrupted.csv");
-    let child = start_and_wait(&scene, &out, 3, &[]);
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let stopped = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&stopped.stderr);
-    assert_eq!(stopped.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted: "), "{err}");
-    assert_eq!(
-        files_in(dir.path()),
-        ["interrupted.csv.partial", "sweep.csv"]
-    );
-    let journalled = journal_rows(&out);
-    assert!((3..40).contains(&journalled.len()), "{}", journalled.len());
-    assert!(
-        err.contains(&format!("{} of 40 cases", journalled.len())),
-        "{err}"
-    );
-    resume(&scene, &out, journalled.len(), &reference);
+    // SIGINT (Ctrl-C) and SIGTERM (a scheduler's stop): a clean stop with status 130, the
+    // journal and nothing under the final name.
+    for (signal, name) in [("-INT", "interrupted"), ("-TERM", "terminated")] {
+        let out = dir.path().join(format!("{name}.csv"));
+        let child = start_and_wait(&scene, &out, 3, &[]);
+        let status = Command::new("kill")
+            .args([signal, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let stopped = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&stopped.stderr);
+        assert_eq!(stopped.status.code(), Some(130), "{signal}: {err}");
+        assert!(err.contains("interrupted: "), "{err}");
+        let left: Vec<String> = files_in(dir.path())
+            .into_iter()
+            .filter(|f| f.starts_with(name))
+            .collect();
+        assert_eq!(left, [format!("{name}.csv.partial")]);
+        let journalled = journal_rows(&out);
+        assert!((3..40).contains(&journalled.len()), "{}", journalled.len());
+        assert!(
+            err.contains(&format!("{} of 40 cases", journalled.len())),
+            "{err}"
+        );
+        resume(&scene, &out, journalled.len(), &reference);
+    }
     // A journal of another grid is not resumed.
     let out = dir.path().join("foreign.csv");
     let mut child = start_and_wait(&scene, &out, 1, &[]);
