@@ -150,23 +150,19 @@ impl Journal {
             }
             Some(_) | None => None,
         };
-        let file = match keep {
-            Some(len) => {
-                let f = OpenOptions::new()
-                    .append(true)
-                    .open(&path)
-                    .with_context(|| format!("opening {shown}"))?;
-                f.set_len(len as u64)
-                    .with_context(|| format!("cutting the torn last line of {shown}"))?;
-                f
-            }
-            None => {
-                let mut f = File::create(&path).with_context(|| format!("creating {shown}"))?;
-                f.write_all(header.as_bytes())
-                    .with_context(|| format!("writing {shown}"))?;
-                f
-            }
-        };
+        if keep.is_none() {
+            let mut f = File::create(&path).with_context(|| format!("creating {shown}"))?;
+            f.write_all(header.as_bytes())
+                .with_context(|| format!("writing {shown}"))?;
+        }
+        let file = OpenOptions::new()
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("opening {shown}"))?;
+        if let Some(len) = keep {
+            file.set_len(len as u64)
+                .with_context(|| format!("cutting the torn last line of {shown}"))?;
+        }
         Ok((
             Journal {
                 path,
