@@ -84,6 +84,8 @@ pub fn shard_header(fingerprint: u64, shard: Shard, total: usize) -> String {
 pub struct Journal {
     path: PathBuf,
     file: Mutex<File>,
+    /// Whether it was an interrupted run's, read back.
+    pub resumed: bool,
 }
 
 impl Journal {
@@ -167,6 +169,7 @@ impl Journal {
             Journal {
                 path,
                 file: Mutex::new(file),
+                resumed: keep.is_some(),
             },
             rows,
         ))

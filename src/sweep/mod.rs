@@ -316,10 +316,15 @@ pub fn run(registry: &Registry, args: &SweepArgs) -> anyhow::Result<()> {
         args.resume,
     )?;
     let resumed = rows.len();
-    if args.resume {
+    if journal.resumed {
         eprintln!(
             "resuming: {resumed} of {} cases from {}",
             mine.len(),
+            journal.path().display()
+        );
+    } else if args.resume {
+        eprintln!(
+            "--resume: no journal {} to resume, running every case",
             journal.path().display()
         );
     }
