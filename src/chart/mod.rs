@@ -10,16 +10,29 @@
 //! rtol 1e-12, and both differences are printed.
 //!
 //! Errors are maxima over the scene's output times: tip deflection (absolute, m, and relative
-//! to the reference's largest |tip|) and attitude θ (rad). Cost is the median wall time of
-//! `--repeats` runs, taken round-robin over a variant's cases so that load changes during the
-//! chart do not favour one model, and the right-hand-side count.
+//! to the reference's largest |tip|; a spatial body's tip is its first appendage's end along
+//! its first field's axis) and attitude (rad): `|θ − θ_ref|` in the plane, in space the angle
+//! of the rotation between the run's and the reference's attitudes (from the quaternions,
+//! [`measure::Attitude`]), which is zero only for equal attitudes. Cost is the median wall time
+//! of `--repeats` runs, taken round-robin over a variant's cases so that load changes during
+//! the chart do not favour one model, and the right-hand-side count.
 //!
-//! A run whose tip error exceeds ten times the largest |tip| (or whose θ error exceeds 1 rad)
-//! is reported as failed (diverged), with its errors in the reason.
+//! The mode axis (the CSV's `modes`) counts elastic coordinates over all fields. A planar body's
+//! variants on the ladder 1, 2, 4, 8, 16 are charted; a spatial body's variants set every
+//! field's count, torsion included (the spacecraft: `spacecraft_n1` 6, `spacecraft_n2` 12, the
+//! declaration's 4 + 4 bending and 1 torsion mode per appendage 18), and all of them are
+//! charted; the CSV's `body` names the variant.
 //!
-//! Writes `work_precision.csv`, `work_precision.svg/.png` (tip error against wall time at the
-//! body's own mode count), `work_precision_max_modes.svg/.png` (the same at the reference's mode
-//! count, where integrator error is not hidden by truncation) and `error_vs_modes.svg/.png`.
+//! A run whose tip error exceeds ten times the largest |tip| (or whose attitude error exceeds
+//! 1 rad) is reported as failed (diverged), with its errors in the reason.
+//!
+//! Writes `work_precision.csv`, `summary.md` (the cheapest run per error band, the perturbation
+//! model against the full one at ten times its own error, and the crossover: from which error
+//! on the perturbation model is the cheaper one), `work_precision.svg/.png` (tip error against
+//! wall time at the body's own mode count), `work_precision_max_modes.svg/.png` (the same at the
+//! reference's mode count, where integrator error is not hidden by truncation),
+//! `work_precision_attitude[_max_modes].svg/.png` (the attitude error the same ways) and
+//! `error_vs_modes.svg/.png`.
 
 pub(crate) mod cases;
 pub(crate) mod measure;
@@ -30,8 +43,8 @@ use crate::run::load_scene;
 use anyhow::{Context, bail};
 use cases::{CHECK_STEP, DP_CHECK_RTOL, MODE_LADDER, REF_STEP, cases, dopri, exp_rk4, model_name};
 use measure::{Row, max_diff, measure, median, reference_trace, time_case};
-use quasiflex_runtime::{Body, Registry};
-use report::{error_vs_modes, summary, work_precision, write_csv};
+use quasiflex_runtime::{Body, MotionKind, Registry};
+use report::{Labels, Metric, error_vs_modes, summary, work_precision, write_csv};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -47,13 +60,16 @@ pub struct ChartArgs {
     pub repeats: usize,
 }
 
-/// The mode-count variants of `body`'s declaration on the chart's ladder, by mode count.
+/// The mode-count variants of `body`'s declaration on the chart's ladder, by mode count. A
+/// spatial body's variants set every field's count, so their coordinate counts (6, 12, 18 for
+/// the spacecraft) are not on the planar ladder: all of them are charted.
 fn variants(registry: &Registry, body: &dyn Body) -> Vec<(usize, &'static dyn Body)> {
+    let spatial = body.info().motion == MotionKind::Spatial;
     registry
         .variants(body.info().base)
         .into_iter()
         .map(|b| (b.info().n_modes, b))
-        .filter(|(n, _)| MODE_LADDER.contains(n))
+        .filter(|(n, _)| spatial || MODE_LADDER.contains(n))
         .collect()
 }
 
@@ -65,6 +81,9 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         bail!("{path}: no mode-count variants of `{}`", scene.body);
     }
     let own_modes = body.info().n_modes;
+    let names: Vec<(usize, &str)> = vars.iter().map(|(n, b)| (*n, b.info().name)).collect();
+    let labels = Labels::new(body.info().motion, &names);
+    let att = labels.attitude;
     // The scene's initial modal state is given for its own body; other variants start
     // undeformed unless it is zero anyway.
     let q0 = scene.initial_q(own_modes);
@@ -82,20 +101,21 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
 
     let &(ref_modes, ref_kind) = vars.last().expect("non-empty");
     eprintln!(
-        "reference: full model, {} ({ref_modes} modes), exponential RK4 h = {REF_STEP:e} s",
-        ref_kind.info().name
+        "reference: full model, {} ({ref_modes} {}), exponential RK4 h = {REF_STEP:e} s",
+        ref_kind.info().name,
+        labels.modes
     );
     let (reference, ref_wall) = reference_trace(&scene, &path, ref_kind, exp_rk4(REF_STEP))?;
     let (check, _) = reference_trace(&scene, &path, ref_kind, exp_rk4(CHECK_STEP))?;
     let (dp, _) = reference_trace(&scene, &path, ref_kind, dopri(DP_CHECK_RTOL))?;
     let ref_tip_change = max_diff(&reference.tip, &check.tip);
-    let ref_theta_change = max_diff(&reference.theta, &check.theta);
+    let ref_theta_change = reference.attitude_error(&check);
     let dp_tip_diff = max_diff(&reference.tip, &dp.tip);
-    let dp_theta_diff = max_diff(&reference.theta, &dp.theta);
+    let dp_theta_diff = reference.attitude_error(&dp);
     let tip_scale = reference.tip_scale();
     eprintln!(
         "reference: max|tip| = {tip_scale:.4e} m, {ref_wall:.2} s; h = {CHECK_STEP:e} s changes \
-         it by {ref_tip_change:.2e} m at the tip ({:.2e} relative), {ref_theta_change:.2e} rad in θ",
+         it by {ref_tip_change:.2e} m at the tip ({:.2e} relative), {ref_theta_change:.2e} rad in {att}",
         ref_tip_change / tip_scale
     );
 
@@ -123,7 +143,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
             let result = measure(&scene, &path, vkind, case, &reference, same, tip_scale);
             match &result {
                 Ok(m) => eprintln!(
-                    "[{k:3}/{total}] {:12} {:6} {:7.0e} n={modes:2}: tip {:.2e} (rel {:.1e}), θ {:.2e}, {:.2e} s, {} rhs",
+                    "[{k:3}/{total}] {:12} {:6} {:7.0e} n={modes:2}: tip {:.2e} (rel {:.1e}), {att} {:.2e}, {:.2e} s, {} rhs",
                     model_name(case.model),
                     case.integrator,
                     case.setting,
@@ -143,6 +163,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
             rows.push(Row {
                 case,
                 modes,
+                body: vkind.info().name,
                 result,
             });
         }
@@ -182,18 +203,19 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         .map(|m| m.theta_err)
         .filter(|e| *e > 0.0)
         .fold(f64::INFINITY, f64::min);
-    // The criterion is on the tip error, the one the work-precision charts show; θ errors of
-    // the full model reach round-off (~1e-14 rad on θ ≈ 1 rad), where no reference is tighter.
+    // The criterion is on the tip error, the one the work-precision charts show; attitude
+    // errors of the full model reach round-off (~1e-14 rad on θ ≈ 1 rad), where no reference
+    // is tighter.
     let converged = ref_tip_change < 0.1 * smallest;
     println!(
         "reference check: Dormand–Prince rtol {DP_CHECK_RTOL:e} differs from the reference by \
-         {dp_tip_diff:.2e} m at the tip ({:.2e} relative) and {dp_theta_diff:.2e} rad in θ",
+         {dp_tip_diff:.2e} m at the tip ({:.2e} relative) and {dp_theta_diff:.2e} rad in {att}",
         dp_tip_diff / tip_scale
     );
     println!(
         "reference convergence: h {REF_STEP:e} -> {CHECK_STEP:e} s changes tip by {ref_tip_change:.2e} m \
-         (smallest tip error charted {smallest:.2e} m, ratio {:.3}) and θ by {ref_theta_change:.2e} rad \
-         (smallest θ error {smallest_theta:.2e} rad, ratio {:.3}): {}",
+         (smallest tip error charted {smallest:.2e} m, ratio {:.3}) and {att} by {ref_theta_change:.2e} rad \
+         (smallest {att} error {smallest_theta:.2e} rad, ratio {:.3}): {}",
         ref_tip_change / smallest,
         ref_theta_change / smallest_theta,
         if converged {
@@ -204,23 +226,29 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     );
 
     write_csv(&args.out.join("work_precision.csv"), &rows)?;
-    let summary = summary(&rows, ref_modes);
+    let summary = summary(&rows, ref_modes, &labels);
     print!("{summary}");
     crate::run::write_atomic(&args.out.join("summary.md"), summary.as_bytes())?;
     let title_scene = args
         .scene
         .file_name()
         .map_or_else(String::new, |s| s.to_string_lossy().into_owned());
+    for (stem, metric) in [
+        ("work_precision", Metric::Tip),
+        ("work_precision_attitude", Metric::Attitude),
+    ] {
+        let chart = |modes, name| work_precision(&rows, modes, name, &title_scene, metric, &labels);
+        write_chart(
+            &chart(own_modes, body.info().name),
+            &args.out.join(stem),
+        )?;
+        write_chart(
+            &chart(ref_modes, ref_kind.info().name),
+            &args.out.join(format!("{stem}_max_modes")),
+        )?;
+    }
     write_chart(
-        &work_precision(&rows, own_modes, body.info().name, &title_scene),
-        &args.out.join("work_precision"),
-    )?;
-    write_chart(
-        &work_precision(&rows, ref_modes, ref_kind.info().name, &title_scene),
-        &args.out.join("work_precision_max_modes"),
-    )?;
-    write_chart(
-        &error_vs_modes(&rows, &title_scene),
+        &error_vs_modes(&rows, &title_scene, &labels),
         &args.out.join("error_vs_modes"),
     )?;
     println!(

@@ -4,9 +4,56 @@
 use super::cases::{DP_RTOLS, Setting, lines, model_name};
 use super::measure::{Measured, Row};
 use crate::plot::{Chart, Series};
-use quasiflex_runtime::ModelKind;
+use quasiflex_runtime::{ModelKind, MotionKind};
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// What the chart's columns, tables and axes measure, by the body's motion kind.
+pub struct Labels {
+    /// The attitude error in running text: `θ` in the plane, `attitude` in space.
+    pub attitude: &'static str,
+    /// The attitude error where it is tabled: `θ`; in space the angle of the rotation between
+    /// the run's attitude and the reference's.
+    pub attitude_what: &'static str,
+    /// What the `modes` column counts, in a run's description (`4 modes`, `18 coordinates`).
+    pub modes: &'static str,
+    /// The tip deflection whose error is charted.
+    pub tip: &'static str,
+    /// The error-against-modes chart's x axis.
+    pub mode_axis: String,
+}
+
+impl Labels {
+    /// The labels for a body of `motion` whose variants are `(elastic coordinates, registry
+    /// name)`.
+    pub fn new(motion: MotionKind, variants: &[(usize, &str)]) -> Self {
+        match motion {
+            MotionKind::Planar => Labels {
+                attitude: "θ",
+                attitude_what: "θ",
+                modes: "modes",
+                tip: "tip-deflection",
+                mode_axis: "number of modes".into(),
+            },
+            MotionKind::Spatial => Labels {
+                attitude: "attitude",
+                attitude_what: "rotation angle between attitudes",
+                modes: "coordinates",
+                tip: "tip-deflection (first appendage's end, along its first field)",
+                // A variant sets every field's count (torsion too), so its coordinate count is
+                // not a multiple of the declaration's: name each.
+                mode_axis: format!(
+                    "elastic coordinates ({})",
+                    variants
+                        .iter()
+                        .map(|(n, name)| format!("{name}: {n}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            },
+        }
+    }
+}
 
 pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
     // Built in memory and written with a rename: never a half-written CSV.
@@ -16,6 +63,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
         "integrator",
         "setting",
         "modes",
+        "body",
         "tip_error_m",
         "tip_error_rel",
         "tip_error_same_modes_m",
@@ -32,6 +80,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
             r.case.integrator.to_string(),
             format!("{:e}", r.case.setting),
             r.modes.to_string(),
+            r.body.to_string(),
         ];
         let tail: Vec<String> = match &r.result {
             Ok(m) => vec![
@@ -61,14 +110,14 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
 }
 
 /// A run as the summary names it: `full + exp_rk4 h = 1e-2 s, 16 modes, 1.33 ms`.
-fn describe(r: &Row, m: &Measured) -> String {
+fn describe(r: &Row, m: &Measured, modes: &str) -> String {
     let setting = if r.case.kind == Setting::Tolerance {
         format!("rtol {:.0e}", r.case.setting)
     } else {
         format!("h = {:.0e} s", r.case.setting)
     };
     format!(
-        "{} + {} {setting}, {} modes, {:.2} ms",
+        "{} + {} {setting}, {} {modes}, {:.2} ms",
         model_name(r.case.model),
         r.case.integrator,
         r.modes,
@@ -94,9 +143,11 @@ fn wall_ratio(a: Option<(&Row, &Measured)>, b: Option<(&Row, &Measured)>) -> Str
 
 /// Markdown: which run is cheapest at each tip-error band, and the perturbation model against
 /// the full one at ten times the perturbation model's own error (issue 5's comparison).
-pub fn summary(rows: &[Row], ref_modes: usize) -> String {
+pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
     let mut out = String::new();
-    let name = |x: Option<(&Row, &Measured)>| x.map_or("none".to_string(), |(r, m)| describe(r, m));
+    let name = |x: Option<(&Row, &Measured)>| {
+        x.map_or("none".to_string(), |(r, m)| describe(r, m, labels.modes))
+    };
     let _ = writeln!(
         out,
         "\n| tip error ≤ (relative) | cheapest run | cheapest perturbation-model run | \
@@ -121,17 +172,20 @@ pub fn summary(rows: &[Row], ref_modes: usize) -> String {
     // reference's mode count (a bound: integrator error is in it too).
     let _ = writeln!(
         out,
-        "\n| at {ref_modes} modes | perturbation's own error | level (×10) | cheapest perturbation run | \
-         cheapest full run | full / perturbation wall |\n|---|---|---|---|---|---|"
+        "\n| at {ref_modes} {} | perturbation's own error | level (×10) | cheapest perturbation run | \
+         cheapest full run | full / perturbation wall |\n|---|---|---|---|---|---|",
+        labels.modes
     );
     let at_ref = |r: &Row, model: ModelKind| r.modes == ref_modes && r.case.model == model;
-    for (what, err) in [
+    let attitude = format!("{} (rad)", labels.attitude_what);
+    let metrics = [
         (
             "tip (m)",
             (|m: &Measured| m.tip_err_same) as fn(&Measured) -> f64,
         ),
-        ("θ (rad)", |m: &Measured| m.theta_err),
-    ] {
+        (attitude.as_str(), |m: &Measured| m.theta_err),
+    ];
+    for &(what, err) in &metrics {
         let own = rows
             .iter()
             .filter(|r| at_ref(r, ModelKind::Perturbation))
@@ -151,10 +205,87 @@ pub fn summary(rows: &[Row], ref_modes: usize) -> String {
             name(full)
         );
     }
+    crossover(&mut out, rows, ref_modes, labels, &metrics);
     out
 }
 
-pub fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Chart {
+/// Where the perturbation model becomes cheaper than the full one for the same error, at the
+/// reference's mode count: over every error level a run reached, the cheapest run of each model
+/// within it; the crossover is the smallest level from which on the perturbation model's
+/// cheapest run is the cheaper one at every looser level.
+fn crossover(
+    out: &mut String,
+    rows: &[Row],
+    ref_modes: usize,
+    labels: &Labels,
+    metrics: &[(&str, fn(&Measured) -> f64)],
+) {
+    let _ = writeln!(
+        out,
+        "\n| crossover at {ref_modes} {} | perturbation cheaper from error | full / perturbation wall there | \
+         cheapest perturbation run | cheapest full run |\n|---|---|---|---|---|",
+        labels.modes
+    );
+    for &(what, err) in metrics {
+        let at_ref = |r: &Row, model: ModelKind| r.modes == ref_modes && r.case.model == model;
+        let mut levels: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.modes == ref_modes)
+            .filter_map(|r| r.result.as_ref().ok())
+            .map(err)
+            .filter(|e| e.is_finite())
+            .collect();
+        levels.sort_by(f64::total_cmp);
+        levels.dedup();
+        let best = |level: f64, model: ModelKind| {
+            cheapest(rows, |r, m| at_ref(r, model) && err(m) <= level)
+        };
+        // Scanning from the loosest level down, the last level at which the perturbation model
+        // is still the cheaper one without a break.
+        let mut from = None;
+        for &level in levels.iter().rev() {
+            match (best(level, ModelKind::Perturbation), best(level, ModelKind::Full)) {
+                (Some(p), Some(f)) if p.1.wall < f.1.wall => from = Some(level),
+                (Some(_), None) => from = Some(level),
+                _ => break,
+            }
+        }
+        let row = match from {
+            Some(level) => {
+                let (p, f) = (best(level, ModelKind::Perturbation), best(level, ModelKind::Full));
+                let name = |x: Option<(&Row, &Measured)>| {
+                    x.map_or("none".to_string(), |(r, m)| describe(r, m, labels.modes))
+                };
+                format!(
+                    "{level:.2e} | {} | {} | {}",
+                    wall_ratio(f, p),
+                    name(p),
+                    name(f)
+                )
+            }
+            None => "never | — | — | —".into(),
+        };
+        let _ = writeln!(out, "| {what} | {row} |");
+    }
+}
+
+/// What a work–precision chart puts on its error axis.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum Metric {
+    /// The tip-deflection error over the reference's largest |tip|.
+    Tip,
+    /// The attitude error, rad.
+    Attitude,
+}
+
+pub fn work_precision(
+    rows: &[Row],
+    modes: usize,
+    body: &str,
+    scene: &str,
+    metric: Metric,
+    labels: &Labels,
+) -> Chart {
     let series = lines()
         .into_iter()
         .map(|(model, method)| {
@@ -164,7 +295,13 @@ pub fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Ch
                 .iter()
                 .filter(|r| r.modes == modes && r.case.model == model && r.case.integrator == integ)
                 .filter_map(|r| r.result.as_ref().ok())
-                .map(|m| (m.wall, m.tip_rel))
+                .map(|m| {
+                    let e = match metric {
+                        Metric::Tip => m.tip_rel,
+                        Metric::Attitude => m.theta_err,
+                    };
+                    (m.wall, e)
+                })
                 .collect();
             Series {
                 name: format!("{} + {integ}", model_name(model)),
@@ -174,16 +311,22 @@ pub fn work_precision(rows: &[Row], modes: usize, body: &str, scene: &str) -> Ch
         })
         .collect();
     Chart {
-        title: format!("Work–precision, {scene}: {body} ({modes} modes) vs. reference"),
+        title: format!(
+            "Work–precision, {scene}: {body} ({modes} {}) vs. reference",
+            labels.modes
+        ),
         x_label: "wall time per run (s, median)".into(),
-        y_label: "max tip-deflection error / max |tip|".into(),
+        y_label: match metric {
+            Metric::Tip => format!("max {} error / max |tip|", labels.tip),
+            Metric::Attitude => format!("max attitude error, {} (rad)", labels.attitude_what),
+        },
         log_x: true,
         log_y: true,
         series,
     }
 }
 
-pub fn error_vs_modes(rows: &[Row], scene: &str) -> Chart {
+pub fn error_vs_modes(rows: &[Row], scene: &str, labels: &Labels) -> Chart {
     let tight = *DP_RTOLS.last().expect("non-empty");
     let mut series = Vec::new();
     for model in [ModelKind::Rigid, ModelKind::Perturbation, ModelKind::Full] {
@@ -203,7 +346,7 @@ pub fn error_vs_modes(rows: &[Row], scene: &str) -> Chart {
             markers: true,
         });
         series.push(Series {
-            name: format!("{}: θ (rad)", model_name(model)),
+            name: format!("{}: {} (rad)", model_name(model), labels.attitude_what),
             points: pick(|m| m.theta_err),
             markers: true,
         });
@@ -215,8 +358,8 @@ pub fn error_vs_modes(rows: &[Row], scene: &str) -> Chart {
     );
     Chart {
         title,
-        x_label: "number of modes".into(),
-        y_label: "max error: tip / max|tip|, θ in rad".into(),
+        x_label: labels.mode_axis.clone(),
+        y_label: format!("max error: tip / max|tip|, {} in rad", labels.attitude),
         log_x: true,
         log_y: true,
         series,

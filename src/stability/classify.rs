@@ -170,7 +170,7 @@ pub fn errors(run: &Trace, reference: &Trace, length: f64) -> Errors {
         .map(|(_, t)| *t);
     Errors {
         tip_rel: max_diff(&run.tip, &reference.tip) / scale,
-        theta: max_diff(&run.theta, &reference.theta),
+        theta: run.attitude_error(reference),
         grew_at,
     }
 }
@@ -189,11 +189,12 @@ pub fn completed(e: &Errors, tol: f64) -> Class {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::chart::measure::Attitude;
 
     fn trace(tip: &[f64], theta: &[f64]) -> Trace {
         Trace {
             t: (0..tip.len()).map(|k| k as f64).collect(),
-            theta: theta.to_vec(),
+            attitude: theta.iter().map(|&a| Attitude::Angle(a)).collect(),
             tip: tip.to_vec(),
         }
     }

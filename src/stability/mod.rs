@@ -192,7 +192,7 @@ fn reference(p: &Point, path: &str) -> Reference {
             let check = run(CHECK_STEP).ok().map(|c| {
                 (
                     max_diff(&r.tip, &c.tip) / classify::tip_scale(&r, p.body.info().length),
-                    max_diff(&r.theta, &c.theta),
+                    r.attitude_error(&c),
                 )
             });
             Reference {

@@ -2,7 +2,7 @@
 //! variant) at each value.
 
 use quasiflex_runtime::prescribed::AngleLaw;
-use quasiflex_runtime::{Body, LoadProfile, Registry, Scene};
+use quasiflex_runtime::{Body, LoadProfile, MotionKind, Registry, Scene};
 
 /// What the map's rows vary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -55,12 +55,16 @@ impl Sweep {
     }
 }
 
-/// The scene's spin rate as [`set_spin`] sets it (`None`: the hub is held fixed).
+/// The scene's spin rate as [`set_spin`] sets it (`None`: the hub is held fixed): a spatial
+/// scene's is `|ω|`.
 fn spin(scene: &Scene) -> Option<f64> {
     match scene.prescribed.theta {
         Some(AngleLaw::SpinUp { rate, .. } | AngleLaw::Spin { rate }) => Some(rate),
         Some(AngleLaw::Fixed) => None,
-        None => Some(scene.initial.omega),
+        None => Some(match &scene.initial.omega_body {
+            Some(w) => w.iter().map(|v| v * v).sum::<f64>().sqrt(),
+            None => scene.initial.omega,
+        }),
     }
 }
 
@@ -72,16 +76,30 @@ pub struct Point {
 }
 
 /// Sets the spin rate of `scene` to `omega` (rad/s): the rate of a prescribed hub-angle law
-/// (a spin-up's final rate, a constant spin's rate), else the initial ω of a free scene.
-/// A hub held fixed has no rate to set: `Err` says so.
+/// (a spin-up's final rate, a constant spin's rate), else the initial ω of a free scene; a
+/// spatial scene's `ω = [ωx, ωy, ωz]` is scaled to `|ω| = omega` along its own direction.
+/// A hub held fixed has no rate to set, a spatial scene at rest no axis: `Err` says so.
 pub fn set_spin(scene: &mut Scene, omega: f64) -> Result<(), &'static str> {
     match &mut scene.prescribed.theta {
         Some(AngleLaw::SpinUp { rate, .. } | AngleLaw::Spin { rate }) => *rate = omega,
         Some(AngleLaw::Fixed) => return Err("the hub angle is prescribed fixed"),
-        None => scene.initial.omega = omega,
+        None => match &mut scene.initial.omega_body {
+            Some(w) => {
+                let norm = w.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if !(norm > 0.0) {
+                    return Err(SPATIAL_AT_REST);
+                }
+                w.iter_mut().for_each(|v| *v *= omega / norm);
+            }
+            None => scene.initial.omega = omega,
+        },
     }
     Ok(())
 }
+
+/// Why a spatial scene at rest cannot be swept in spin.
+const SPATIAL_AT_REST: &str = "the scene starts at rest, so there is no axis to spin about: \
+     give `initial.omega = [ωx, ωy, ωz]` a direction (its magnitude is what the sweep sets)";
 
 /// Multiplies every load amplitude of `scene` by `s` (a table's values, a sine's offset too).
 pub fn scale_loads(scene: &mut Scene, s: f64) {
@@ -141,11 +159,22 @@ pub fn points(
             vec![at(f64::NAN, &|_| {})]
         }
         Sweep::Spin => {
-            if let Err(why) = set_spin(&mut scene.clone(), 0.0) {
+            let spatial = body.info().motion == MotionKind::Spatial;
+            let tried = if spatial && scene.initial.omega_body.is_none() {
+                Err(SPATIAL_AT_REST)
+            } else {
+                set_spin(&mut scene.clone(), 1.0)
+            };
+            if let Err(why) = tried {
+                let key = if spatial {
+                    "initial.omega"
+                } else {
+                    "prescribed.theta"
+                };
                 return Err(scene
                     .error_at(
                         path,
-                        "prescribed.theta",
+                        key,
                         format!("`--sweep spin` sets the spin rate, and {why}"),
                     )
                     .into());

@@ -74,6 +74,9 @@ pub fn emit_spatial_glue(
     let ty = format_ident!("{}", naming.type_name);
     let (n_l, ny_l, nx_l, ny1_l, nx1_l) = (lit(n), lit(ny), lit(nx), lit(ny1), lit(nx1));
     let (nf_l, np_l, nl_l) = (lit(ny + nx), lit(13 + ny1 + nx1), lit(n_loads));
+    // The split schemes' first-order size `N1 = NY1 + NX1` (one less than `NY + NX`: π1 has
+    // three components where e has four).
+    let n1_l = lit(ny1 + nx1);
     let coords: Vec<String> = ["Rx", "Ry", "Rz", "e0", "e1", "e2", "e3"]
         .iter()
         .map(|s| s.to_string())
@@ -361,7 +364,7 @@ pub fn emit_spatial_glue(
                         *self, #nl_l, run, observer,
                     ),
                     #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
-                        Self, 7, 6, #ny1_l, #nx1_l, #ny_l, #nx_l, #np_l, #nf_l,
+                        Self, 7, 6, #ny1_l, #nx1_l, #ny_l, #nx_l, #np_l, #n1_l,
                     >(*self, &INFO, #nl_l, run, observer),
                 }
             }
