@@ -194,3 +194,145 @@ fn run_plot_writes_charts() {
         "shape legend or factor missing"
     );
 }
+
+/// Half a second of the spacecraft's slew, started tilted and tumbling slowly, so that the
+/// attitudes of two runs differ by rotations about no fixed axis.
+const SPATIAL_SCENE: &str = r#"
+body = "spacecraft"
+duration = 0.5
+output_interval = 0.05
+model = "perturbation"
+
+[integrator]
+method = "dopri5"
+rtol = 1e-9
+atol = 1e-12
+
+[initial]
+omega = [0.02, -0.01, 0.0]
+attitude = { axis = [1.0, 0.0, 0.0], angle = 0.5 }
+
+[loads.slew]
+kind = "sine_pulse"
+amplitude = 2.12603
+period = 40.0
+"#;
+
+/// The unit quaternions `e0..e3` at every output time of a `quasiflex run` CSV.
+fn quaternions(csv_path: &Path) -> Vec<[f64; 4]> {
+    let mut rdr = csv::Reader::from_path(csv_path).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col: Vec<usize> = ["e0", "e1", "e2", "e3"]
+        .iter()
+        .map(|n| h.iter().position(|c| c == *n).unwrap())
+        .collect();
+    rdr.records()
+        .map(|r| {
+            let r = r.unwrap();
+            std::array::from_fn(|k| r[col[k]].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("tilted.toml");
+    std::fs::write(&scene, SPATIAL_SCENE).unwrap();
+    let out = dir.path().join("chart");
+    let o = quasiflex(&[
+        "chart",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--repeats",
+        "1",
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    for row in [
+        "| rotation angle between attitudes (rad) | ",
+        "| crossover at 18 coordinates |",
+    ] {
+        assert!(summary.contains(row), "{row} missing:\n{summary}");
+    }
+    assert!(stdout.contains("rad in attitude"), "{stdout}");
+
+    let mut rdr = csv::Reader::from_path(out.join("work_precision.csv")).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = |n: &str| h.iter().position(|c| c == n).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    // Every variant (elastic coordinates over all fields: every field's count set to 1, 2, and
+    // the declaration's 4 + 4 bending and 1 torsion per appendage) × every case: RK4 6, DP 8,
+    // exp RK4 4 steps for each of three models, the split schemes 4 steps each (the spatial
+    // ladder), the full implicit schemes 6 each.
+    let per_variant = 3 * (6 + 8 + 4) + 2 * 4 + 2 * 6;
+    assert_eq!(rows.len(), 3 * per_variant);
+    for (body, n) in [("spacecraft_n1", "6"), ("spacecraft_n2", "12"), ("spacecraft", "18")] {
+        let of: Vec<&csv::StringRecord> = rows.iter().filter(|r| &r[col("body")] == body).collect();
+        assert_eq!(of.len(), per_variant, "{body}");
+        assert!(of.iter().all(|r| &r[col("modes")] == n), "{body}");
+        // Every scheme runs spatial bodies (the split ones too, quaternion projected).
+        for r in &of {
+            assert_eq!(&r[col("status")], "ok", "{r:?}");
+        }
+        let splits = of
+            .iter()
+            .filter(|r| &r[col("integrator")] == "split")
+            .map(|r| r[col("setting")].parse::<f64>().unwrap())
+            .collect::<Vec<_>>();
+        assert_eq!(splits, [1e-2, 5e-3, 2e-3, 1e-3], "{body}");
+    }
+
+    // The rigid model's attitude error at 18 coordinates, recomputed from two `quasiflex run`
+    // CSVs (the reference's integrator on the full model, and the rigid run) with another
+    // formula for the angle between unit quaternions: 4 asin(min |a ∓ b| / 2).
+    let run = |model: &str, integrator: &str, name: &str| {
+        let text = SPATIAL_SCENE
+            .replace("model = \"perturbation\"", &format!("model = \"{model}\""))
+            .replace(
+                "method = \"dopri5\"\nrtol = 1e-9\natol = 1e-12",
+                integrator,
+            );
+        let s = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&s, text).unwrap();
+        let csv = dir.path().join(format!("{name}.csv"));
+        quasiflex(&["run", s.to_str().unwrap(), "--out", csv.to_str().unwrap()]);
+        quaternions(&csv)
+    };
+    let reference = run("full", "method = \"exp_rk4\"\nstep = 1e-4", "reference");
+    let rigid = run("rigid", "method = \"rk4\"\nstep = 1e-2", "rigid");
+    assert_eq!(reference.len(), 11);
+    let chord_angle = |a: &[f64; 4], b: &[f64; 4]| {
+        let d = |s: f64| (0..4).map(|k| (a[k] - s * b[k]).powi(2)).sum::<f64>().sqrt();
+        4.0 * (d(1.0).min(d(-1.0)) / 2.0).asin()
+    };
+    let expected = reference
+        .iter()
+        .zip(&rigid)
+        .map(|(a, b)| chord_angle(a, b))
+        .fold(0.0, f64::max);
+    // The angle from the identity would not do: its difference is far smaller here.
+    let from_identity = |e: &[f64; 4]| chord_angle(&[1.0, 0.0, 0.0, 0.0], e);
+    let scalar = reference
+        .iter()
+        .zip(&rigid)
+        .map(|(a, b)| (from_identity(a) - from_identity(b)).abs())
+        .fold(0.0, f64::max);
+    assert!(scalar < 0.5 * expected, "{scalar} vs {expected}");
+    let charted: f64 = rows
+        .iter()
+        .find(|r| {
+            &r[col("body")] == "spacecraft"
+                && &r[col("method")] == "rigid"
+                && &r[col("integrator")] == "rk4"
+                && r[col("setting")].parse::<f64>().unwrap() == 1e-2
+        })
+        .unwrap()[col("attitude_error_rad")]
+        .parse()
+        .unwrap();
+    assert!(
+        (charted - expected).abs() <= 1e-5 * expected,
+        "chart {charted} vs {expected}"
+    );
+}

@@ -3,7 +3,7 @@
 //! steps, the split schemes' steps, the full model's implicit schemes' steps) and the
 //! reference's settings.
 
-use quasiflex_runtime::{IntegratorSpec, ModelKind, Scheme};
+use quasiflex_runtime::{IntegratorSpec, ModelKind, MotionKind, Scheme};
 
 /// RK4 steps, s.
 pub const RK4_STEPS: [f64; 6] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4];
@@ -16,6 +16,11 @@ pub const DP_RTOLS: [f64; 8] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10]
 pub const EXP_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 /// Split-scheme steps, s.
 pub const SPLIT_STEPS: [f64; 7] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
+/// Split-scheme steps on a spatial body, s: each step assembles and factors the dense
+/// first-order matrix (48 × 48 for the spacecraft, 140 µs a step measured, five times the full
+/// model's trapezoidal step), so the whole ladder on the 80 s slew would take 7 minutes of the
+/// chart's 15; the steps kept reach 1e-5 of the tip, where the other schemes are cheaper.
+pub const SPATIAL_SPLIT_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 /// Steps of the full model's implicit schemes (trapezoidal, generalized-α), s: they stay
 /// stable far beyond RK4's limit, so the ladder starts at the output interval.
 pub const IMPLICIT_STEPS: [f64; 6] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4];
@@ -59,6 +64,8 @@ pub struct Method {
     pub models: &'static [ModelKind],
     /// The chart's ladder of settings.
     pub chart_ladder: &'static [f64],
+    /// The chart's ladder on a spatial body, where it differs.
+    pub spatial_ladder: Option<&'static [f64]>,
     /// The scheme at one setting.
     pub scheme: fn(f64) -> Scheme,
 }
@@ -87,14 +94,14 @@ fn gen_alpha(h: f64) -> Scheme {
 /// Every integrator charted and mapped, in chart order: adding a scheme is one line here.
 #[rustfmt::skip]
 pub const METHODS: &[Method] = &[
-    Method { name: "rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &RK4_STEPS, scheme: rk4 },
-    Method { name: "dopri5", setting: Setting::Tolerance, models: ALL_MODELS, chart_ladder: &DP_RTOLS, scheme: dopri_scheme },
-    Method { name: "exp_rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &EXP_STEPS, scheme: exp_rk4_scheme },
-    Method { name: "split", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, scheme: split },
+    Method { name: "rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &RK4_STEPS, spatial_ladder: None, scheme: rk4 },
+    Method { name: "dopri5", setting: Setting::Tolerance, models: ALL_MODELS, chart_ladder: &DP_RTOLS, spatial_ladder: None, scheme: dopri_scheme },
+    Method { name: "exp_rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &EXP_STEPS, spatial_ladder: None, scheme: exp_rk4_scheme },
+    Method { name: "split", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), scheme: split },
     // The perturbation model runs an implicit spec split (RK4 + generalized-α, one linear solve).
-    Method { name: "split_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, scheme: gen_alpha },
-    Method { name: "trapezoidal", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, scheme: trapezoidal },
-    Method { name: "gen_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, scheme: gen_alpha },
+    Method { name: "split_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), scheme: gen_alpha },
+    Method { name: "trapezoidal", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, scheme: trapezoidal },
+    Method { name: "gen_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, scheme: gen_alpha },
 ];
 
 /// One run of the chart.
@@ -120,11 +127,16 @@ pub fn lines() -> Vec<(ModelKind, &'static Method)> {
         .collect()
 }
 
-pub fn cases() -> Vec<Case> {
+/// The chart's runs on a body of `motion`.
+pub fn cases(motion: MotionKind) -> Vec<Case> {
     lines()
         .into_iter()
-        .flat_map(|(model, m)| {
-            m.chart_ladder.iter().map(move |&s| Case {
+        .flat_map(move |(model, m)| {
+            let ladder = match (motion, m.spatial_ladder) {
+                (MotionKind::Spatial, Some(l)) => l,
+                _ => m.chart_ladder,
+            };
+            ladder.iter().map(move |&s| Case {
                 model,
                 integrator: m.name,
                 kind: m.setting,

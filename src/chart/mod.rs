@@ -131,7 +131,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         }
     }
 
-    let all = cases();
+    let all = cases(body.info().motion);
     let total = all.len() * vars.len();
     let mut rows = Vec::new();
     let mut k = 0;
