@@ -268,7 +268,11 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
     // ladder), the full implicit schemes 6 each.
     let per_variant = 3 * (6 + 8 + 4) + 2 * 4 + 2 * 6;
     assert_eq!(rows.len(), 3 * per_variant);
-    for (body, n) in [("spacecraft_n1", "6"), ("spacecraft_n2", "12"), ("spacecraft", "18")] {
+    for (body, n) in [
+        ("spacecraft_n1", "6"),
+        ("spacecraft_n2", "12"),
+        ("spacecraft", "18"),
+    ] {
         let of: Vec<&csv::StringRecord> = rows.iter().filter(|r| &r[col("body")] == body).collect();
         assert_eq!(of.len(), per_variant, "{body}");
         assert!(of.iter().all(|r| &r[col("modes")] == n), "{body}");
@@ -290,10 +294,7 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
     let run = |model: &str, integrator: &str, name: &str| {
         let text = SPATIAL_SCENE
             .replace("model = \"perturbation\"", &format!("model = \"{model}\""))
-            .replace(
-                "method = \"dopri5\"\nrtol = 1e-9\natol = 1e-12",
-                integrator,
-            );
+            .replace("method = \"dopri5\"\nrtol = 1e-9\natol = 1e-12", integrator);
         let s = dir.path().join(format!("{name}.toml"));
         std::fs::write(&s, text).unwrap();
         let csv = dir.path().join(format!("{name}.csv"));
@@ -304,7 +305,12 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
     let rigid = run("rigid", "method = \"rk4\"\nstep = 1e-2", "rigid");
     assert_eq!(reference.len(), 11);
     let chord_angle = |a: &[f64; 4], b: &[f64; 4]| {
-        let d = |s: f64| (0..4).map(|k| (a[k] - s * b[k]).powi(2)).sum::<f64>().sqrt();
+        let d = |s: f64| {
+            (0..4)
+                .map(|k| (a[k] - s * b[k]).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
         4.0 * (d(1.0).min(d(-1.0)) / 2.0).asin()
     };
     let expected = reference
@@ -329,8 +335,8 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
                 && r[col("setting")].parse::<f64>().unwrap() == 1e-2
         })
         .unwrap()[col("attitude_error_rad")]
-        .parse()
-        .unwrap();
+    .parse()
+    .unwrap();
     assert!(
         (charted - expected).abs() <= 1e-5 * expected,
         "chart {charted} vs {expected}"

@@ -18,8 +18,9 @@ pub const EXP_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 pub const SPLIT_STEPS: [f64; 7] = [1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4];
 /// Split-scheme steps on a spatial body, s: each step assembles and factors the dense
 /// first-order matrix (48 × 48 for the spacecraft, 140 µs a step measured, five times the full
-/// model's trapezoidal step), so the whole ladder on the 80 s slew would take 7 minutes of the
-/// chart's 15; the steps kept reach 1e-5 of the tip, where the other schemes are cheaper.
+/// model's trapezoidal step), so the whole ladder on the 80 s slew would take about 12 minutes
+/// (estimated from a 1 s chart); at 1e-3 s they reach 8e-5 of the peak tip, where other schemes are
+/// cheaper.
 pub const SPATIAL_SPLIT_STEPS: [f64; 4] = [1e-2, 5e-3, 2e-3, 1e-3];
 /// Steps of the full model's implicit schemes (trapezoidal, generalized-α), s: they stay
 /// stable far beyond RK4's limit, so the ladder starts at the output interval.

@@ -5,9 +5,7 @@ use crate::record::Sink;
 use crate::run::simulate;
 use anyhow::Context;
 use quasiflex_runtime::attitude::rotation_angle_between;
-use quasiflex_runtime::{
-    Body, IntegratorSpec, ModelKind, MotionKind, Observation, Scene, Scheme,
-};
+use quasiflex_runtime::{Body, IntegratorSpec, ModelKind, MotionKind, Observation, Scene, Scheme};
 use std::time::Instant;
 
 /// The attitude at one output time, as the errors need it.
@@ -274,9 +272,16 @@ mod tests {
         let planar = quasiflex_bodies::REGISTRY.get("planar_beam").unwrap();
         let mut y = vec![0.0; planar.info().coordinates.len()];
         y[2] = 0.7;
-        assert_eq!(Attitude::of(planar, &y), Attitude::Angle(planar.attitude(&y)));
+        assert_eq!(
+            Attitude::of(planar, &y),
+            Attitude::Angle(planar.attitude(&y))
+        );
         // Attitudes of two motion kinds do not compare.
-        assert!(Attitude::Angle(0.0).error(&Attitude::Quaternion(ea_id())).is_nan());
+        assert!(
+            Attitude::Angle(0.0)
+                .error(&Attitude::Quaternion(ea_id()))
+                .is_nan()
+        );
     }
 
     fn ea_id() -> [f64; 4] {

@@ -7,7 +7,9 @@
 //! generalized-α (ρ∞ = 0.8) over a ladder of steps) × mode-count variant of the scene's body,
 //! and measures each run against a reference: the full model with the most modes, exponential
 //! RK4 at h = 1e-4 s. The reference is checked against h = 5e-5 s and against Dormand–Prince at
-//! rtol 1e-12, and both differences are printed.
+//! rtol 1e-12, and both differences are printed. On a spatial body the split schemes' ladder
+//! stops at h = 1e-3 s ([`cases::SPATIAL_SPLIT_STEPS`]: their step costs five times the full
+//! model's trapezoidal one there); every other case runs as on a planar body.
 //!
 //! Errors are maxima over the scene's output times: tip deflection (absolute, m, and relative
 //! to the reference's largest |tip|; a spatial body's tip is its first appendage's end along
@@ -238,10 +240,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         ("work_precision_attitude", Metric::Attitude),
     ] {
         let chart = |modes, name| work_precision(&rows, modes, name, &title_scene, metric, &labels);
-        write_chart(
-            &chart(own_modes, body.info().name),
-            &args.out.join(stem),
-        )?;
+        write_chart(&chart(own_modes, body.info().name), &args.out.join(stem))?;
         write_chart(
             &chart(ref_modes, ref_kind.info().name),
             &args.out.join(format!("{stem}_max_modes")),

@@ -244,7 +244,10 @@ fn crossover(
         // is still the cheaper one without a break.
         let mut from = None;
         for &level in levels.iter().rev() {
-            match (best(level, ModelKind::Perturbation), best(level, ModelKind::Full)) {
+            match (
+                best(level, ModelKind::Perturbation),
+                best(level, ModelKind::Full),
+            ) {
                 (Some(p), Some(f)) if p.1.wall < f.1.wall => from = Some(level),
                 (Some(_), None) => from = Some(level),
                 _ => break,
@@ -252,7 +255,10 @@ fn crossover(
         }
         let row = match from {
             Some(level) => {
-                let (p, f) = (best(level, ModelKind::Perturbation), best(level, ModelKind::Full));
+                let (p, f) = (
+                    best(level, ModelKind::Perturbation),
+                    best(level, ModelKind::Full),
+                );
                 let name = |x: Option<(&Row, &Measured)>| {
                     x.map_or("none".to_string(), |(r, m)| describe(r, m, labels.modes))
                 };

@@ -114,7 +114,8 @@ struct CellResult {
 /// A parameter value's reference, or why it failed.
 struct Reference {
     trace: Result<Trace, String>,
-    /// Largest change of the tip (relative to max|tip|) and θ (rad) when its step is halved.
+    /// Largest change of the tip (relative to max|tip|) and the attitude (rad) when its step is
+    /// halved.
     check: Option<(f64, f64)>,
 }
 
@@ -640,9 +641,14 @@ fn summary(
 ) -> String {
     let mut s = String::new();
     let sweep = args.sweep;
+    // A spatial body's attitude error is the angle of the rotation between the attitudes.
+    let attitude = match points.first().map(|p| p.body.info().motion) {
+        Some(quasiflex_runtime::MotionKind::Spatial) => "attitude rotation angle",
+        _ => "θ",
+    };
     let _ = writeln!(
         s,
-        "stability {path}, sweep {}: {} cells, accurate = error ≤ {:e} (tip / max|tip|, θ in rad)",
+        "stability {path}, sweep {}: {} cells, accurate = error ≤ {:e} (tip / max|tip|, {attitude} in rad)",
         sweep.name(),
         cells.len(),
         args.tol
