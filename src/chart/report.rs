@@ -179,10 +179,7 @@ pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
     let at_ref = |r: &Row, model: ModelKind| r.modes == ref_modes && r.case.model == model;
     let attitude = format!("{} (rad)", labels.attitude_what);
     let metrics = [
-        (
-            "tip (m)",
-            (|m: &Measured| m.tip_err_same) as fn(&Measured) -> f64,
-        ),
+        ("tip (m)", (|m: &Measured| m.tip_err_same) as ErrorOf),
         (attitude.as_str(), |m: &Measured| m.theta_err),
     ];
     for &(what, err) in &metrics {
@@ -209,6 +206,9 @@ pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
     out
 }
 
+/// A row's error as one table column measures it.
+type ErrorOf = fn(&Measured) -> f64;
+
 /// Where the perturbation model becomes cheaper than the full one for the same error, at the
 /// reference's mode count: over every error level a run reached, the cheapest run of each model
 /// within it; the crossover is the smallest level from which on the perturbation model's
@@ -218,7 +218,7 @@ fn crossover(
     rows: &[Row],
     ref_modes: usize,
     labels: &Labels,
-    metrics: &[(&str, fn(&Measured) -> f64)],
+    metrics: &[(&str, ErrorOf)],
 ) {
     let _ = writeln!(
         out,

@@ -86,7 +86,8 @@ pub fn set_spin(scene: &mut Scene, omega: f64) -> Result<(), &'static str> {
         None => match &mut scene.initial.omega_body {
             Some(w) => {
                 let norm = w.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if !(norm > 0.0) {
+                // A NaN norm is refused too.
+                if norm.is_nan() || norm <= 0.0 {
                     return Err(SPATIAL_AT_REST);
                 }
                 w.iter_mut().for_each(|v| *v *= omega / norm);
@@ -349,5 +350,24 @@ period = 2.0
         assert_eq!(none.initial.omega, 7.0);
         none.prescribed.theta = Some(AngleLaw::Fixed);
         assert!(set_spin(&mut none, 4.0).is_err());
+    }
+
+    /// A spatial scene's spin is `|ω|`, set along ω's own direction; at rest there is no axis.
+    #[test]
+    fn spatial_spin_scales_omega_along_its_direction() {
+        let text = |omega: &str| {
+            format!(
+                "body = \"b\"\nduration = 1.0\noutput_interval = 0.1\nmodel = \"full\"\n\
+                 [integrator]\nmethod = \"rk4\"\nstep = 1e-3\n[initial]\nomega = {omega}\n"
+            )
+        };
+        let mut s = Scene::from_toml_str(&text("[0.0, 0.3, -0.4]"), "s.toml").unwrap();
+        assert_eq!(spin(&s), Some(0.5));
+        set_spin(&mut s, 1.0).unwrap();
+        let w = s.initial.omega_body.clone().unwrap();
+        assert!((w[1] - 0.6).abs() < 1e-15 && (w[2] + 0.8).abs() < 1e-15 && w[0] == 0.0);
+        assert_eq!(s.initial.omega, 0.0);
+        let mut rest = Scene::from_toml_str(&text("[0.0, 0.0, 0.0]"), "s.toml").unwrap();
+        assert_eq!(set_spin(&mut rest, 1.0), Err(SPATIAL_AT_REST));
     }
 }
