@@ -5,7 +5,8 @@
 //! and the equations as printed in the paper, and reports per equation (17)–(23): generated
 //! versus hand (agree or differ, largest difference relative to the size of the terms), and
 //! printed versus derived, naming each printed term that is missing, extra or of the wrong
-//! sign. It fails (non-zero exit) only if generated and hand-derived disagree.
+//! sign. It fails (non-zero exit) only if generated and hand-derived disagree. A spatial body
+//! is refused: its witness is the 3-D d'Alembert sum of `bodies/tests/spatial_full.rs`.
 
 use anyhow::{Context, bail};
 use quasiflex_bodies::hand::printed::{TermDiff, compare};
@@ -24,6 +25,17 @@ const AGREE: f64 = 1e-12;
 
 pub fn run(registry: &Registry, path: &Path, states: usize) -> anyhow::Result<()> {
     let source = Source::read(path).with_context(|| format!("reading {}", path.display()))?;
+    // The witnesses are the planar equations (17)–(23); a spatial body's witness is the 3-D
+    // d'Alembert sum, run by a test rather than by this command.
+    if let quasiflex_codegen::spec::Declared::Spatial(spec) = source.parse_declared()? {
+        bail!(
+            "{}: `{}` is spatial, and `check` compares the planar equations (17)–(23) only; the \
+             spatial full model is checked against the 3-D d'Alembert witness by `cargo test \
+             --release -p quasiflex-bodies --test spatial_full`",
+            path.display(),
+            spec.name
+        );
+    }
     let derived = pipeline::derive(source, None)?;
     let compiled = compiled_body(registry, path, derived.integrals());
     let report = check(derived.integrals(), &derived.model, states, compiled);

@@ -201,3 +201,24 @@ fn summary_names_work_and_impulse_under_loads_and_drift_in_free_motion() {
     let e: f64 = drift.split('/').next().unwrap().parse().unwrap();
     assert!(e > 0.0 && e < 1e-7, "energy drift {e}: {spin}");
 }
+
+/// `check` compares the planar equations (17)–(23); a spatial body is refused, with where its
+/// own witness runs, and no panic.
+#[test]
+fn check_refuses_a_spatial_body_and_names_its_witness() {
+    let out = quasiflex()
+        .arg("check")
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/bodies/spacecraft.body"
+        ))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("`Spacecraft` is spatial") && err.contains("--test spatial_full"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
