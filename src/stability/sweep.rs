@@ -32,7 +32,8 @@ impl Sweep {
         match self {
             Sweep::Step => "model + integrator",
             Sweep::Spin => "spin rate (rad/s)",
-            Sweep::Modes => "mode count",
+            // A spatial variant sets every field's count: the value is the coordinate count.
+            Sweep::Modes => "elastic coordinates (modes over all fields)",
             Sweep::Load => "load scale s (× the scene's amplitudes)",
         }
     }
