@@ -168,9 +168,18 @@ fn float_literal(x: f64) -> Option<Literal> {
 
 /// [`float_lit`] of every value, for the constant `name` (named in the error).
 pub fn float_lits(name: &str, values: &[f64]) -> Result<Vec<TokenStream>, EmitError> {
+    each_finite(name, values, float_lit)
+}
+
+/// `form` of every value, the first non-finite one an error naming the constant `name`.
+fn each_finite<T>(
+    name: &str,
+    values: &[f64],
+    form: fn(f64) -> Result<T, f64>,
+) -> Result<Vec<T>, EmitError> {
     values
         .iter()
-        .map(|&v| float_lit(v))
+        .map(|&v| form(v))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|value| EmitError::NonFinite {
             function: name.into(),
@@ -910,14 +919,7 @@ fn one() -> Expr {
 
 /// [`float_expr`] of every value, for the constant `name` (named in the error).
 fn float_exprs(name: &str, values: &[f64]) -> Result<Vec<Expr>, EmitError> {
-    values
-        .iter()
-        .map(|&v| float_expr(v))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|value| EmitError::NonFinite {
-            function: name.into(),
-            value,
-        })
+    each_finite(name, values, float_expr)
 }
 
 /// [`float_lit`] as an expression tree.

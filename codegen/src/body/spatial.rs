@@ -163,6 +163,31 @@ pub struct TableSource {
 /// Largest distance of any part from the body frame's origin, m.
 const MAX_EXTENT: f64 = 1e6;
 
+/// The displacement direction of field `f` on an appendage along `axis`, and its `count`
+/// coordinates' directions (torsion's are zero: it turns sections, it does not move points) and
+/// names.
+fn field_coordinates(
+    f: &crate::spec::FieldSpec,
+    axis: [f64; 3],
+    count: usize,
+    mode_dirs: &mut Vec<[f64; 3]>,
+    coord_names: &mut Vec<String>,
+) -> [f64; 3] {
+    let dir = match f.kind {
+        FieldKind::Transverse => axis_vec(f.direction),
+        FieldKind::Torsion | FieldKind::Axial => axis,
+    };
+    for i in 0..count {
+        mode_dirs.push(if f.kind == FieldKind::Torsion {
+            [0.0; 3]
+        } else {
+            dir
+        });
+        coord_names.push(format!("{}_{i}", f.name));
+    }
+    dir
+}
+
 fn axis_vec(axis: Axis) -> [f64; 3] {
     match axis {
         Axis::X => [1.0, 0.0, 0.0],
@@ -772,18 +797,7 @@ fn appendage(
             }
             modes.set_scales(scales);
         }
-        let dir = match f.kind {
-            FieldKind::Transverse => axis_vec(f.direction),
-            FieldKind::Torsion | FieldKind::Axial => axis,
-        };
-        for i in 0..nf {
-            mode_dirs.push(if f.kind == FieldKind::Torsion {
-                [0.0; 3]
-            } else {
-                dir
-            });
-            coord_names.push(format!("{}_{i}", f.name));
-        }
+        let dir = field_coordinates(f, axis, nf, mode_dirs, coord_names);
         fields.push(FieldInfo {
             name: f.name.clone(),
             kind: f.kind,
@@ -1093,18 +1107,7 @@ fn table_appendage(
         let cols = &cols[..count];
         chosen.extend_from_slice(cols);
         let values: Vec<Vec<f64>> = cols.iter().map(|&c| tab.modes[c].values.clone()).collect();
-        let dir = match f.kind {
-            FieldKind::Transverse => axis_vec(f.direction),
-            FieldKind::Torsion | FieldKind::Axial => axis,
-        };
-        for i in 0..count {
-            mode_dirs.push(if f.kind == FieldKind::Torsion {
-                [0.0; 3]
-            } else {
-                dir
-            });
-            coord_names.push(format!("{}_{i}", f.name));
-        }
+        let dir = field_coordinates(f, axis, count, mode_dirs, coord_names);
         fields.push(FieldInfo {
             name: f.name.clone(),
             kind: f.kind,
