@@ -38,6 +38,11 @@ enum Command {
         /// Generate with this many modes in every field instead of the declared count.
         #[arg(long)]
         modes: Option<usize>,
+        /// With --stats: count only the functions of these orders (`zero`, `first`, `full`,
+        /// comma-separated; the first order needs the zero order). A partial module has no
+        /// runtime glue yet, so it is for counting, not building.
+        #[arg(long, requires = "stats")]
+        orders: Option<String>,
     },
     /// Compare generated, hand-derived and printed equations (17)-(23) at random states.
     Check {
@@ -86,6 +91,7 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
             stiffening,
             stats,
             modes,
+            orders,
         } => crate::expand::run(
             &body,
             crate::expand::Options {
@@ -93,6 +99,7 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
                 stiffening,
                 stats,
                 modes,
+                orders,
             },
         ),
         Command::Check { body, states } => crate::check::run(registry, &body, states),

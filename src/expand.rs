@@ -1,6 +1,7 @@
 //! `quasiflex expand BODY`: the derived equations as text, then the generated Rust, exactly as
 //! `cargo build` writes it; with `--stats`, the size of each generated function instead.
 use quasiflex_codegen::emit::FnStats;
+use quasiflex_codegen::generate::Orders;
 use quasiflex_codegen::pipeline::{self, Source};
 use quasiflex_codegen::spec::Declared;
 use std::path::Path;
@@ -11,9 +12,15 @@ pub struct Options {
     pub stiffening: bool,
     pub stats: bool,
     pub modes: Option<usize>,
+    /// `zero,first,full` or a part of it (with `stats`).
+    pub orders: Option<String>,
 }
 
 pub fn run(body: &Path, o: Options) -> anyhow::Result<()> {
+    let orders = match &o.orders {
+        Some(list) => Orders::parse(list).map_err(|e| anyhow::anyhow!("--orders {list}: {e}"))?,
+        None => Orders::ALL,
+    };
     let source = Source::read(body)?;
     if let Declared::Spatial(spec) = source.parse_declared()? {
         anyhow::ensure!(
@@ -23,7 +30,7 @@ pub fn run(body: &Path, o: Options) -> anyhow::Result<()> {
         );
         let derived = pipeline::derive_spatial(source, spec, o.modes)?;
         if o.stats {
-            let e = derived.emit()?;
+            let e = derived.emit_orders(orders)?;
             print!("{}", stats_table(&e.functions, e.code.len()));
             return Ok(());
         }
@@ -40,7 +47,7 @@ pub fn run(body: &Path, o: Options) -> anyhow::Result<()> {
         pipeline::derive(source, o.modes)?
     };
     if o.stats {
-        let e = derived.emit()?;
+        let e = derived.emit_orders(orders)?;
         print!("{}", stats_table(&e.functions, e.code.len()));
         return Ok(());
     }

@@ -34,10 +34,63 @@ fn lit(n: usize) -> Literal {
     Literal::usize_unsuffixed(n)
 }
 
+/// Which orders of the equations a module holds. A module with every order gets the runtime
+/// glue; a partial one (for now) only its functions, as `quasiflex expand --stats --orders`
+/// counts them: the builder, the glue and `Body::simulate` do not yet handle a model that was
+/// not generated (issue 13, item 2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Orders {
+    /// The zero order: the rigid model, and the operating point of the first order.
+    pub zero: bool,
+    /// The first order (with the zero order: the perturbation model).
+    pub first: bool,
+    /// The full nonlinear model (quasi and inertial coordinates, Schur solve, Jacobian).
+    pub full: bool,
+}
+
+impl Orders {
+    pub const ALL: Orders = Orders {
+        zero: true,
+        first: true,
+        full: true,
+    };
+
+    /// `zero`, `first`, `full` separated by commas; the first order needs the zero order.
+    pub fn parse(list: &str) -> Result<Orders, String> {
+        let mut o = Orders {
+            zero: false,
+            first: false,
+            full: false,
+        };
+        for w in list.split(',').map(str::trim) {
+            match w {
+                "zero" => o.zero = true,
+                "first" => o.first = true,
+                "full" => o.full = true,
+                _ => {
+                    return Err(format!(
+                        "unknown order `{w}`; expected `zero`, `first` or `full`"
+                    ));
+                }
+            }
+        }
+        if o.first && !o.zero {
+            return Err(
+                "the first order is taken about the zero-order motion: list `zero` too".into(),
+            );
+        }
+        if !(o.zero || o.full) {
+            return Err("no order selected".into());
+        }
+        Ok(o)
+    }
+}
+
 struct Ctx<'m> {
     arena: &'m Arena,
     module: RustModule,
     u: Arg,
+    orders: Orders,
 }
 
 impl Ctx<'_> {
@@ -102,92 +155,102 @@ impl Ctx<'_> {
         let (y1, x1) = (vec_arg("y1", &f.y), vec_arg("x1", &f.x));
         let u = self.u.clone();
         let p = |n: &str| format!("{prefix}{n}");
-        self.f(
-            &p("full_mass"),
-            &format!("Full model ({what}): mass matrix `M(y) = ∂E/∂ẋ`, so that `M ẋ = f`."),
-            vec![y.clone()],
-            vec![Self::mat("m", nx, nx, &form.mass)],
-        )?;
-        self.f(
-            &p("full_forcing"),
-            &format!("Full model ({what}): `f(y, x, u) = −E(y, x, ẋ = 0, u)`: loads minus velocity terms."),
-            vec![y.clone(), x.clone(), u.clone()],
-            vec![Self::vecout("f", &form.forcing)],
-        )?;
-        self.f(
-            &p("full_kinematics"),
-            &format!("Full model ({what}): `ẏ = S(y) x`."),
-            vec![y.clone(), x.clone()],
-            vec![Self::vecout("ydot", &form.kinematics)],
-        )?;
-        self.f(
-            &p("zero_mass"),
-            &format!("Zero order ({what}, eq. 15 / S4): rigid mass matrix `M0`."),
-            vec![y0.clone()],
-            vec![Self::mat("m", nx0, nx0, &form.zero.mass)],
-        )?;
-        self.f(
-            &p("zero_forcing"),
-            &format!("Zero order ({what}): `f0(y0, x0, u)` with `M0 ẋ0 = f0`."),
-            vec![y0.clone(), x0.clone(), u.clone()],
-            vec![Self::vecout("f", &form.zero.forcing)],
-        )?;
-        self.f(
-            &p("zero_kinematics"),
-            &format!("Zero order ({what}): `ẏ0 = S(y0) x0`."),
-            vec![y0.clone(), x0.clone()],
-            vec![Self::vecout("ydot", &form.zero.kinematics)],
-        )?;
-        self.f(
-            &p("zero_elastic_load"),
-            &format!("Zero order ({what}): `d_q = Q0 − f_in`, the modal load of the rigid motion (THEORY P4)."),
-            vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()],
-            vec![Self::vecout("d", &form.zero.elastic_load)],
-        )?;
-        let first_args = vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()];
-        self.f(
-            &p("first_mass"),
-            &format!("First order ({what}, eq. 16): `∂E1/∂ẋ1` at the zero-order motion."),
-            vec![y0.clone()],
-            vec![Self::mat("m", nx1, nx1, &form.first.mass)],
-        )?;
-        self.f(
-            &p("first_damping"),
-            &format!("First order ({what}): velocity (gyroscopic and Coriolis) matrix `∂E1/∂x1`."),
-            first_args.clone(),
-            vec![Self::mat("d", nx1, nx1, &form.first.damping)],
-        )?;
-        self.f(
-            &p("first_stiffness"),
-            &format!(
-                "First order ({what}): stiffness `∂E1/∂y1`: elastic, centrifugal and load terms."
-            ),
-            first_args.clone(),
-            vec![Self::mat("k", nx1, ny1, &form.first.stiffness)],
-        )?;
-        self.f(
-            &p("first_forcing"),
-            &format!("First order ({what}): forcing `d` (rigid rows zero; elastic rows `d_q`)."),
-            first_args,
-            vec![Self::vecout("f", &form.first.forcing)],
-        )?;
-        if let Some(acc) = &form.first.accel {
+        if self.orders.full {
             self.f(
-                &p("first_accel"),
-                &format!(
-                    "First order ({what}): `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` with the constant `M̂0` \
-                     factored when this file was generated (sparse terms, no run-time factorisation)."
-                ),
-                vec![y0.clone(), x0.clone(), xd0.clone(), u.clone(), y1.clone(), x1.clone()],
-                vec![Self::vecout("xdot1", acc)],
+                &p("full_mass"),
+                &format!("Full model ({what}): mass matrix `M(y) = ∂E/∂ẋ`, so that `M ẋ = f`."),
+                vec![y.clone()],
+                vec![Self::mat("m", nx, nx, &form.mass)],
+            )?;
+            self.f(
+                &p("full_forcing"),
+                &format!("Full model ({what}): `f(y, x, u) = −E(y, x, ẋ = 0, u)`: loads minus velocity terms."),
+                vec![y.clone(), x.clone(), u.clone()],
+                vec![Self::vecout("f", &form.forcing)],
+            )?;
+            self.f(
+                &p("full_kinematics"),
+                &format!("Full model ({what}): `ẏ = S(y) x`."),
+                vec![y.clone(), x.clone()],
+                vec![Self::vecout("ydot", &form.kinematics)],
             )?;
         }
-        self.f(
-            &p("first_kinematics"),
-            &format!("First order ({what}): `ẏ1`, the linearised kinematics (THEORY P11)."),
-            vec![y0, x0, y1, x1],
-            vec![Self::vecout("ydot", &form.first.kinematics)],
-        )?;
+        if self.orders.zero {
+            self.f(
+                &p("zero_mass"),
+                &format!("Zero order ({what}, eq. 15 / S4): rigid mass matrix `M0`."),
+                vec![y0.clone()],
+                vec![Self::mat("m", nx0, nx0, &form.zero.mass)],
+            )?;
+            self.f(
+                &p("zero_forcing"),
+                &format!("Zero order ({what}): `f0(y0, x0, u)` with `M0 ẋ0 = f0`."),
+                vec![y0.clone(), x0.clone(), u.clone()],
+                vec![Self::vecout("f", &form.zero.forcing)],
+            )?;
+            self.f(
+                &p("zero_kinematics"),
+                &format!("Zero order ({what}): `ẏ0 = S(y0) x0`."),
+                vec![y0.clone(), x0.clone()],
+                vec![Self::vecout("ydot", &form.zero.kinematics)],
+            )?;
+            self.f(
+                &p("zero_elastic_load"),
+                &format!("Zero order ({what}): `d_q = Q0 − f_in`, the modal load of the rigid motion (THEORY P4)."),
+                vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()],
+                vec![Self::vecout("d", &form.zero.elastic_load)],
+            )?;
+        }
+        if self.orders.first {
+            let first_args = vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()];
+            self.f(
+                &p("first_mass"),
+                &format!("First order ({what}, eq. 16): `∂E1/∂ẋ1` at the zero-order motion."),
+                vec![y0.clone()],
+                vec![Self::mat("m", nx1, nx1, &form.first.mass)],
+            )?;
+            self.f(
+                &p("first_damping"),
+                &format!(
+                    "First order ({what}): velocity (gyroscopic and Coriolis) matrix `∂E1/∂x1`."
+                ),
+                first_args.clone(),
+                vec![Self::mat("d", nx1, nx1, &form.first.damping)],
+            )?;
+            self.f(
+                &p("first_stiffness"),
+                &format!(
+                    "First order ({what}): stiffness `∂E1/∂y1`: elastic, centrifugal and load terms."
+                ),
+                first_args.clone(),
+                vec![Self::mat("k", nx1, ny1, &form.first.stiffness)],
+            )?;
+            self.f(
+                &p("first_forcing"),
+                &format!(
+                    "First order ({what}): forcing `d` (rigid rows zero; elastic rows `d_q`)."
+                ),
+                first_args,
+                vec![Self::vecout("f", &form.first.forcing)],
+            )?;
+            if let Some(acc) = &form.first.accel {
+                self.f(
+                    &p("first_accel"),
+                    &format!(
+                        "First order ({what}): `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` with the constant `M̂0` \
+                         factored when this file was generated (sparse terms, no run-time factorisation)."
+                    ),
+                    vec![y0.clone(), x0.clone(), xd0.clone(), u.clone(), y1.clone(), x1.clone()],
+                    vec![Self::vecout("xdot1", acc)],
+                )?;
+            }
+            self.f(
+                &p("first_kinematics"),
+                &format!("First order ({what}): `ẏ1`, the linearised kinematics (THEORY P11)."),
+                vec![y0, x0, y1, x1],
+                vec![Self::vecout("ydot", &form.first.kinematics)],
+            )?;
+        }
         Ok(())
     }
 }
@@ -363,7 +426,8 @@ fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
         vec![y.clone()],
         vec![Ctx::scalar(e.potential)],
     )?;
-    for (k, label) in ["0", "1", "2"].iter().enumerate() {
+    let first = cx.orders.first;
+    for (k, label) in ["0", "1", "2"].iter().enumerate().filter(|_| first) {
         cx.f(
             &format!("kinetic_energy_{label}"),
             &format!(
@@ -385,14 +449,16 @@ fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
         vec![y.clone(), x],
         vec![Ctx::vecout("out", e.momentum)],
     )?;
-    cx.f(
-        "momentum_1",
-        "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
+    if first {
+        cx.f(
+            "momentum_1",
+            "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
          body, invariants of the first-order system.",
-        pert_args,
-        vec![Ctx::vecout("out", e.momentum_1)],
-    )?;
-    if let Some(rates) = e.rates {
+            pert_args,
+            vec![Ctx::vecout("out", e.momentum_1)],
+        )?;
+    }
+    if let Some(rates) = e.rates.filter(|_| first) {
         let (z, f) = (&q.zero.syms, &q.first.syms);
         let (n0y, n0x, n1y) = (z.y.len(), z.x.len(), f.y.len());
         let (r0y, rest) = rates.split_at(n0y);
@@ -479,6 +545,7 @@ pub fn emit_planar(
     body: &BodyIntegrals,
     header: &[String],
     naming: &Naming,
+    orders: Orders,
 ) -> Result<GeneratedModule, EmitError> {
     let mut module = RustModule::new(header);
     // The module is self-contained: its only names from outside come through the runtime.
@@ -533,22 +600,29 @@ pub fn emit_planar(
         arena: &model.arena,
         module,
         u,
+        orders,
     };
     cx.form(
         &model.quasi,
         "",
         "quasi-coordinates: y = (Rx, Ry, θ, q), x = (Vx, Vy, ω, p)",
     )?;
-    cx.form(
-        &model.inertial,
-        "inertial_",
-        "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
-    )?;
-
-    if let Some(sc) = &model.schur {
-        emit_schur(&mut cx, model, sc)?;
+    // The inertial form is the reference the glue checks the quasi form against
+    // (`inertial_residuals`, `InertialOde`): it comes with the glue.
+    if orders == Orders::ALL {
+        cx.form(
+            &model.inertial,
+            "inertial_",
+            "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
+        )?;
     }
-    emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
+
+    if orders.full {
+        if let Some(sc) = &model.schur {
+            emit_schur(&mut cx, model, sc)?;
+        }
+        emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
+    }
 
     emit_energies(
         &mut cx,
@@ -563,7 +637,9 @@ pub fn emit_planar(
         },
     )?;
     let mut module = cx.module;
-    crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some())?;
+    if orders == Orders::ALL {
+        crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some())?;
+    }
     let code = module.render()?;
     Ok(GeneratedModule {
         code,
@@ -650,6 +726,7 @@ pub fn emit_spatial(
     body: &crate::body::SpatialIntegrals,
     header: &[String],
     naming: &Naming,
+    orders: Orders,
 ) -> Result<GeneratedModule, EmitError> {
     let mut module = RustModule::new(header);
     module.item(quote! {
@@ -697,13 +774,16 @@ pub fn emit_spatial(
         arena: &model.arena,
         module,
         u,
+        orders,
     };
     cx.form(
         &model.quasi,
         "",
         "quasi-coordinates: y = (R, e, q), x = (V, ω, p)",
     )?;
-    emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
+    if orders.full {
+        emit_jacobian(&mut cx, &model.quasi, &model.full_jacobian)?;
+    }
     emit_energies(
         &mut cx,
         &Energetics {
@@ -718,14 +798,16 @@ pub fn emit_spatial(
         },
     )?;
     let mut module = cx.module;
-    crate::glue::emit_spatial_glue(
-        &mut module,
-        naming,
-        body,
-        nl,
-        model.quasi.first.accel.is_some(),
-        model.perturbation_rates.is_some(),
-    )?;
+    if orders == Orders::ALL {
+        crate::glue::emit_spatial_glue(
+            &mut module,
+            naming,
+            body,
+            nl,
+            model.quasi.first.accel.is_some(),
+            model.perturbation_rates.is_some(),
+        )?;
+    }
     let code = module.render()?;
     Ok(GeneratedModule {
         code,

@@ -12,6 +12,7 @@ use crate::body::{BodyIntegrals, SpatialIntegrals};
 use crate::builder::BuildError;
 use crate::emit::OpCount;
 use crate::error::SourceError;
+use crate::generate::Orders;
 use crate::glue::Naming;
 use crate::lagrange::{PlanarModel, SpatialModel};
 use crate::spec::{BodySpec, Declared, Motion, SpatialBodySpec};
@@ -218,6 +219,11 @@ impl Derived {
 
     /// The generated module: equations, constants and runtime glue.
     pub fn emit(&self) -> Result<Emitted, BuildError> {
+        self.emit_orders(Orders::ALL)
+    }
+
+    /// [`Derived::emit`] with only the functions of `orders` (no glue unless all of them).
+    pub fn emit_orders(&self, orders: Orders) -> Result<Emitted, BuildError> {
         let parsed = &self.integrated.parsed;
         let (path, text) = (&parsed.source.path, &parsed.source.text);
         let body = self.integrals();
@@ -246,7 +252,7 @@ impl Derived {
                 body.loads.len()
             ),
         ];
-        let g = crate::generate::emit_planar(&self.model, body, &header, &naming).map_err(
+        let g = crate::generate::emit_planar(&self.model, body, &header, &naming, orders).map_err(
             |source| BuildError::Emit {
                 path: path.clone(),
                 source,
@@ -348,6 +354,11 @@ impl SpatialDerived {
 
     /// The generated module.
     pub fn emit(&self) -> Result<Emitted, BuildError> {
+        self.emit_orders(Orders::ALL)
+    }
+
+    /// [`SpatialDerived::emit`] with only the functions of `orders` (no glue unless all).
+    pub fn emit_orders(&self, orders: Orders) -> Result<Emitted, BuildError> {
         let naming = self.naming();
         let mut header = vec![
             format!(
@@ -376,8 +387,9 @@ impl SpatialDerived {
                 t.fnv1a
             ));
         }
-        let g = crate::generate::emit_spatial(&self.model, &self.integrals, &header, &naming)
-            .map_err(|source| BuildError::Emit {
+        let g =
+            crate::generate::emit_spatial(&self.model, &self.integrals, &header, &naming, orders)
+                .map_err(|source| BuildError::Emit {
                 path: self.source.path.clone(),
                 source,
             })?;

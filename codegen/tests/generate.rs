@@ -79,3 +79,42 @@ fn first_moment_terms_are_absent_at_the_mass_centre() {
     assert!(offset.contains("pub const S_O_0: f64 = -436.0;"));
     assert!(uses(&offset, "S_O_0") > 10, "{}", uses(&offset, "S_O_0"));
 }
+
+/// Total emitted operations of `body` (a file of `bodies/`) with `modes` per field and only
+/// `orders`.
+fn emitted_ops(body: &str, modes: usize, orders: &str) -> usize {
+    use quasiflex_codegen::generate::Orders;
+    use quasiflex_codegen::pipeline::{self, Source};
+    use quasiflex_codegen::spec::Declared;
+    let rel = format!("bodies/{body}.body");
+    let abs = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(&rel);
+    let source = Source::new(&rel, std::fs::read_to_string(&abs).unwrap());
+    let orders = Orders::parse(orders).unwrap();
+    let e = match source.parse_declared().unwrap() {
+        Declared::Spatial(spec) => pipeline::derive_spatial(source, spec, Some(modes))
+            .unwrap()
+            .emit_orders(orders),
+        Declared::Planar(_) => pipeline::derive(source, Some(modes))
+            .unwrap()
+            .emit_orders(orders),
+    }
+    .unwrap();
+    e.functions
+        .iter()
+        .map(|f| f.ops.adds + f.ops.muls + f.ops.divs + f.ops.calls)
+        .sum()
+}
+
+/// Issue 13: the first-order terms alone (with the zero order they run on) at n = 2 emit at
+/// least 5× fewer operations than every order at n = 16.
+#[test]
+fn first_order_alone_at_two_modes_is_a_fraction_of_everything_at_sixteen() {
+    for body in ["planar_beam", "spin_arm"] {
+        let small = emitted_ops(body, 2, "zero,first");
+        let all = emitted_ops(body, 16, "zero,first,full");
+        eprintln!("{body}: zero+first at n = 2: {small} ops; all at n = 16: {all}");
+        assert!(5 * small <= all, "{body}: {small} vs {all}");
+        // And a selection really drops functions: the full model alone is not the first order.
+        assert!(emitted_ops(body, 2, "full") != small);
+    }
+}
