@@ -34,10 +34,9 @@ fn lit(n: usize) -> Literal {
     Literal::usize_unsuffixed(n)
 }
 
-/// Which orders of the equations a module holds. A module with every order gets the runtime
-/// glue; a partial one (for now) only its functions, as `quasiflex expand --stats --orders`
-/// counts them: the builder, the glue and `Body::simulate` do not yet handle a model that was
-/// not generated (issue 13, item 2).
+/// Which orders of the equations a module holds (`orders: [zero, first];` in a `.body`). The
+/// glue implements the runtime's model traits for the orders present; `Body::simulate` of an
+/// absent model is `SimulateError::NotGenerated`, and `Body::generated` tells which exist.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Orders {
     /// The zero order: the rigid model, and the operating point of the first order.
@@ -607,15 +606,20 @@ pub fn emit_planar(
         "",
         "quasi-coordinates: y = (Rx, Ry, θ, q), x = (Vx, Vy, ω, p)",
     )?;
-    // The inertial form is the reference the glue checks the quasi form against
-    // (`inertial_residuals`, `InertialOde`): it comes with the glue.
-    if orders == Orders::ALL {
-        cx.form(
-            &model.inertial,
-            "inertial_",
-            "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
-        )?;
-    }
+    // The inertial form: its full model is a second full model (`InertialOde`), its zero and
+    // first orders the reference the check compares against (`inertial_residuals`, which needs
+    // every order).
+    cx.orders = Orders {
+        zero: orders == Orders::ALL,
+        first: orders == Orders::ALL,
+        full: orders.full,
+    };
+    cx.form(
+        &model.inertial,
+        "inertial_",
+        "inertial coordinates: y = (Rx, Ry, θ, q), x = (Ṙx, Ṙy, θ̇, q̇)",
+    )?;
+    cx.orders = orders;
 
     if orders.full {
         if let Some(sc) = &model.schur {
@@ -637,9 +641,7 @@ pub fn emit_planar(
         },
     )?;
     let mut module = cx.module;
-    if orders == Orders::ALL {
-        crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some())?;
-    }
+    crate::glue::emit_planar_glue(&mut module, naming, body, nl, model.schur.is_some(), orders)?;
     let code = module.render()?;
     Ok(GeneratedModule {
         code,
@@ -798,16 +800,15 @@ pub fn emit_spatial(
         },
     )?;
     let mut module = cx.module;
-    if orders == Orders::ALL {
-        crate::glue::emit_spatial_glue(
-            &mut module,
-            naming,
-            body,
-            nl,
-            model.quasi.first.accel.is_some(),
-            model.perturbation_rates.is_some(),
-        )?;
-    }
+    crate::glue::emit_spatial_glue(
+        &mut module,
+        naming,
+        body,
+        nl,
+        model.quasi.first.accel.is_some(),
+        model.perturbation_rates.is_some(),
+        orders,
+    )?;
     let code = module.render()?;
     Ok(GeneratedModule {
         code,

@@ -13,7 +13,8 @@ pub use spatial::{deflection_tables, emit_spatial_glue};
 
 use crate::body::BodyIntegrals;
 use crate::emit::{EmitError, RustModule, float_lits};
-use proc_macro2::Literal;
+use crate::generate::Orders;
+use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 
 /// Evenly spaced stations along the line at which mode shapes are tabulated (for drawing the
@@ -156,6 +157,7 @@ pub fn emit_planar_glue(
     body: &BodyIntegrals,
     n_loads: usize,
     structured_solve: bool,
+    orders: Orders,
 ) -> Result<(), EmitError> {
     let n = body.n_modes;
     let nq = 3 + n;
@@ -199,7 +201,7 @@ pub fn emit_planar_glue(
     } else {
         quote! {}
     };
-    module.item(quote! {
+    let declared_items = quote! {
         /// Names of the full model's coordinates `y` (CSV columns).
         pub const COORDINATE_NAMES: [&str; #nq_l] = [#(#coords),*];
         /// Names of the full model's quasi-velocities `x`.
@@ -242,24 +244,53 @@ pub fn emit_planar_glue(
         #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
         pub struct #ty;
 
+    };
+    let inertial_type = if orders.full {
+        quote! {
         /// The full model in inertial coordinates `x = (Ṙx, Ṙy, θ̇, q̇)`, `ẏ = x` (the reference
         /// the quasi-coordinate model is checked against).
         #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
         pub struct #inertial;
 
+        }
+    } else {
+        quote! {}
+    };
+    let model_alias = quote! {
         /// This module's body type (and its value) under the name every generated module gives
         /// it, for code written over modules.
         pub use self::#ty as Model;
 
+    };
+    let full_aliases = if orders.full {
+        quote! {
         /// The full model as an ODE, state `[y; x]`.
         pub type FullOde<L> = #rt::FullOde<#ty, L, #nq_l, #nq_l, #nf_l>;
         /// The inertial-coordinate full model as an ODE, state `[y; ẏ]`.
         pub type InertialOde<L> = #rt::FullOde<#inertial, L, #nq_l, #nq_l, #nf_l>;
+        }
+    } else {
+        quote! {}
+    };
+    let rigid_alias = if orders.zero {
+        quote! {
         /// The zero-order (rigid) model as an ODE, state `[y0; x0]`.
         pub type RigidOde<L> = #rt::RigidOde<#ty, L, 3, 3, 6>;
+        }
+    } else {
+        quote! {}
+    };
+    let first_alias = if orders.first {
+        quote! {
         /// The perturbation model as an ODE, state `[y0; x0; y1; x1]`.
         pub type PerturbationOde<L> = #rt::PerturbationOde<#ty, #ty, L, 3, 3, #nq_l, #nq_l, #np_l>;
 
+        }
+    } else {
+        quote! {}
+    };
+    let full_impls = if orders.full {
+        quote! {
         impl #rt::FullModel<#nq_l, #nq_l> for #ty {
             fn kinematics(&self, y: &#sv<f64, #nq_l>, x: &#sv<f64, #nq_l>, ydot: &mut #sv<f64, #nq_l>) {
                 full_kinematics(y, x, ydot);
@@ -327,6 +358,12 @@ pub fn emit_planar_glue(
             }
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let zero_impl = if orders.zero {
+        quote! {
         impl #rt::ZeroOrderModel<3, 3> for #ty {
             fn kinematics(&self, y0: &#sv<f64, 3>, x0: &#sv<f64, 3>, ydot0: &mut #sv<f64, 3>) {
                 zero_kinematics(y0, x0, ydot0);
@@ -340,6 +377,12 @@ pub fn emit_planar_glue(
             }
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let first_impl = if orders.first {
+        quote! {
         impl #rt::FirstOrderModel<3, 3, #nq_l, #nq_l> for #ty {
             fn mass_matrix(&self, m: &mut #sm<f64, #nq_l, #nq_l>) {
                 first_mass(&#sv::zeros(), m);
@@ -383,6 +426,82 @@ pub fn emit_planar_glue(
             }
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let not_generated = |kind: TokenStream| {
+        quote! { #rt::ModelKind::#kind => Err(#rt::SimulateError::NotGenerated(#rt::ModelKind::#kind)), }
+    };
+    let full_arm = if orders.full {
+        quote! {
+            #rt::ModelKind::Full => {
+                #rt::simulate::full::<Self, #nq_l, #nq_l, #nf_l>(*self, &INFO, #nl_l, run, observer)
+            }
+        }
+    } else {
+        not_generated(quote!(Full))
+    };
+    let rigid_arm = if orders.zero {
+        quote! {
+            #rt::ModelKind::Rigid => #rt::simulate::rigid::<Self, 3, 3, 6, #nq_l, #nq_l, #nq_l, #nq_l>(
+                *self, #nl_l, run, observer,
+            ),
+        }
+    } else {
+        not_generated(quote!(Rigid))
+    };
+    let perturbation_arm = if orders.first {
+        quote! {
+            #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
+                Self, 3, 3, #nq_l, #nq_l, #nq_l, #nq_l, #np_l, #nf_l,
+            >(*self, &INFO, #nl_l, run, observer),
+        }
+    } else {
+        not_generated(quote!(Perturbation))
+    };
+    let generated = generated_models(orders);
+    let momentum_of_state = if orders.full {
+        quote! { #rt::FullModel::momentum(self, &y, &x) }
+    } else {
+        quote! {
+            let mut out = #sv::<f64, 3>::zeros();
+            momentum(&y, &x, &mut out);
+            #rt::Momentum { linear: [out[0], out[1], 0.0], angular: [0.0, 0.0, out[2]] }
+        }
+    };
+    // The inertial form (the check's reference) comes with every order.
+    let residuals = if orders == Orders::ALL {
+        quote! {
+            fn inertial_residuals(&self, zero: [&[f64]; 3], first: [&[f64]; 3], u: &[f64]) -> Option<Vec<f64>> {
+                let [g0, gd0, gdd0] = zero.map(#sv::<f64, 3>::from_column_slice);
+                let [g1, gd1, gdd1] = first.map(#sv::<f64, #nq_l>::from_column_slice);
+                let (mut m0, mut f0) = (#sm::<f64, 3, 3>::zeros(), #sv::<f64, 3>::zeros());
+                inertial_zero_mass(&g0, &mut m0);
+                inertial_zero_forcing(&g0, &gd0, u, &mut f0);
+                let r0 = m0 * gdd0 - f0;
+                let (mut m1, mut d1, mut k1) = (
+                    #sm::<f64, #nq_l, #nq_l>::zeros(),
+                    #sm::<f64, #nq_l, #nq_l>::zeros(),
+                    #sm::<f64, #nq_l, #nq_l>::zeros(),
+                );
+                let mut f1 = #sv::<f64, #nq_l>::zeros();
+                inertial_first_mass(&g0, &mut m1);
+                inertial_first_damping(&g0, &gd0, &gdd0, u, &mut d1);
+                inertial_first_stiffness(&g0, &gd0, &gdd0, u, &mut k1);
+                inertial_first_forcing(&g0, &gd0, &gdd0, u, &mut f1);
+                let r1 = m1 * gdd1 + d1 * gd1 + k1 * g1 - f1;
+                Some(r0.iter().chain(r1.iter()).copied().collect())
+            }
+        }
+    } else {
+        quote! {
+            fn inertial_residuals(&self, _zero: [&[f64]; 3], _first: [&[f64]; 3], _u: &[f64]) -> Option<Vec<f64>> {
+                None
+            }
+        }
+    };
+    let body_impls = quote! {
         /// THEORY P12 and 4.6, planar: `R = R0 + R1`, `θ = θ0 + θ1`, `q = q1` (and the same for
         /// the velocities); the split sends the rigid part to zero order and starts the
         /// first-order rigid perturbations at zero.
@@ -465,51 +584,50 @@ pub fn emit_planar_glue(
                 observer: &mut #rt::Observer<'_>,
             ) -> Result<#rt::RunOutcome, #rt::SimulateError> {
                 match run.model {
-                    #rt::ModelKind::Full => {
-                        #rt::simulate::full::<Self, #nq_l, #nq_l, #nf_l>(*self, &INFO, #nl_l, run, observer)
-                    }
-                    #rt::ModelKind::Rigid => #rt::simulate::rigid::<Self, 3, 3, 6, #nq_l, #nq_l, #nq_l, #nq_l>(
-                        *self, #nl_l, run, observer,
-                    ),
-                    #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
-                        Self, 3, 3, #nq_l, #nq_l, #nq_l, #nq_l, #np_l, #nf_l,
-                    >(*self, &INFO, #nl_l, run, observer),
+                    #full_arm
+                    #rigid_arm
+                    #perturbation_arm
                 }
             }
+            #generated
             fn state_energy(&self, y: &[f64], x: &[f64]) -> f64 {
                 let (y, x) = (#sv::<f64, #nq_l>::from_column_slice(y), #sv::<f64, #nq_l>::from_column_slice(x));
                 kinetic_energy(&y, &x) + potential_energy(&y)
             }
             fn state_momentum(&self, y: &[f64], x: &[f64]) -> #rt::Momentum {
                 let (y, x) = (#sv::<f64, #nq_l>::from_column_slice(y), #sv::<f64, #nq_l>::from_column_slice(x));
-                #rt::FullModel::momentum(self, &y, &x)
+                #momentum_of_state
             }
             fn attitude(&self, y: &[f64]) -> f64 {
                 y[2]
             }
-            fn inertial_residuals(&self, zero: [&[f64]; 3], first: [&[f64]; 3], u: &[f64]) -> Option<Vec<f64>> {
-                let [g0, gd0, gdd0] = zero.map(#sv::<f64, 3>::from_column_slice);
-                let [g1, gd1, gdd1] = first.map(#sv::<f64, #nq_l>::from_column_slice);
-                let (mut m0, mut f0) = (#sm::<f64, 3, 3>::zeros(), #sv::<f64, 3>::zeros());
-                inertial_zero_mass(&g0, &mut m0);
-                inertial_zero_forcing(&g0, &gd0, u, &mut f0);
-                let r0 = m0 * gdd0 - f0;
-                let (mut m1, mut d1, mut k1) = (
-                    #sm::<f64, #nq_l, #nq_l>::zeros(),
-                    #sm::<f64, #nq_l, #nq_l>::zeros(),
-                    #sm::<f64, #nq_l, #nq_l>::zeros(),
-                );
-                let mut f1 = #sv::<f64, #nq_l>::zeros();
-                inertial_first_mass(&g0, &mut m1);
-                inertial_first_damping(&g0, &gd0, &gdd0, u, &mut d1);
-                inertial_first_stiffness(&g0, &gd0, &gdd0, u, &mut k1);
-                inertial_first_forcing(&g0, &gd0, &gdd0, u, &mut f1);
-                let r1 = m1 * gdd1 + d1 * gd1 + k1 * g1 - f1;
-                Some(r0.iter().chain(r1.iter()).copied().collect())
-            }
+            #residuals
         }
+    };
+    module.item(quote! {
+        #declared_items #inertial_type #model_alias #full_aliases #rigid_alias #first_alias
+        #full_impls #zero_impl #first_impl #body_impls
     });
     Ok(())
+}
+
+/// `Body::generated` of a module with only some orders; a module with every order keeps the
+/// trait's default (every model generated).
+pub(crate) fn generated_models(orders: Orders) -> TokenStream {
+    if orders == Orders::ALL {
+        return quote! {};
+    }
+    let rt = quote!(::quasiflex_runtime);
+    let (full, zero, first) = (orders.full, orders.zero, orders.first);
+    quote! {
+        fn generated(&self, model: #rt::ModelKind) -> bool {
+            match model {
+                #rt::ModelKind::Full => #full,
+                #rt::ModelKind::Rigid => #zero,
+                #rt::ModelKind::Perturbation => #first,
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -9,7 +9,7 @@
 //! of every body it generated, and [`include_bodies!`](crate::include_bodies) includes it.
 
 use crate::model::Momentum;
-use crate::scene::Initial;
+use crate::scene::{Initial, ModelKind};
 use crate::simulate::{Observer, Run, RunOutcome, SimulateError};
 
 /// How the body frame moves.
@@ -136,6 +136,13 @@ pub trait Body: Sync + 'static {
         run: Run<'_>,
         observer: &mut Observer<'_>,
     ) -> Result<RunOutcome, SimulateError>;
+
+    /// Whether the build generated `model` (a `.body` may list only some `orders`); running an
+    /// absent one is [`SimulateError::NotGenerated`].
+    fn generated(&self, model: ModelKind) -> bool {
+        let _ = model;
+        true
+    }
 
     /// Total mechanical energy `E = T + V` of a full state, J.
     fn state_energy(&self, y: &[f64], x: &[f64]) -> f64;

@@ -146,6 +146,9 @@ pub enum SimulateError {
         /// Velocities given.
         got_x: usize,
     },
+    /// The body's build did not generate this model (its `.body` lists other `orders`).
+    #[error("the {0:?} model was not generated for this body: its `orders:` leave it out")]
+    NotGenerated(ModelKind),
     /// The scheme does not apply to the model.
     #[error("the split scheme applies to the perturbation model only, not the {0:?} model")]
     SchemeNotForModel(ModelKind),

@@ -6,7 +6,9 @@
 use super::{Naming, STATIONS, lit, min_frequency};
 use crate::body::SpatialIntegrals;
 use crate::emit::{EmitError, RustModule, float_lits};
+use crate::generate::Orders;
 use crate::spec::FieldKind;
+use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 /// Deflection tables of a spatial body: for each appendage and each body axis along which
@@ -67,6 +69,7 @@ pub fn emit_spatial_glue(
     n_loads: usize,
     has_accel1: bool,
     has_rates: bool,
+    orders: Orders,
 ) -> Result<(), EmitError> {
     let n = body.n_modes;
     let (ny, nx) = (7 + n, 6 + n);
@@ -132,7 +135,7 @@ pub fn emit_spatial_glue(
     } else {
         quote! {}
     };
-    module.item(quote! {
+    let declared_items = quote! {
         /// Number of coordinates `y = (R, e, q)`.
         pub const NY: usize = #ny_l;
         /// Number of quasi-velocities `x = (V, ω, p)`.
@@ -185,13 +188,34 @@ pub fn emit_spatial_glue(
         /// This module's body type under the name every generated module gives it.
         pub use self::#ty as Model;
 
+    };
+    let full_aliases = if orders.full {
+        quote! {
         /// The full model as an ODE, state `[y; x]`.
         pub type FullOde<L> = #rt::FullOde<#ty, L, #ny_l, #nx_l, #nf_l>;
+        }
+    } else {
+        quote! {}
+    };
+    let rigid_alias = if orders.zero {
+        quote! {
         /// The zero-order (rigid) model as an ODE, state `[y0; x0]`.
         pub type RigidOde<L> = #rt::RigidOde<#ty, L, 7, 6, 13>;
+        }
+    } else {
+        quote! {}
+    };
+    let first_alias = if orders.first {
+        quote! {
         /// The perturbation model as an ODE, state `[y0; x0; y1; x1]`.
         pub type PerturbationOde<L> = #rt::PerturbationOde<#ty, #ty, L, 7, 6, #ny1_l, #nx1_l, #np_l>;
 
+        }
+    } else {
+        quote! {}
+    };
+    let full_impls = if orders.full {
+        quote! {
         impl #rt::FullModel<#ny_l, #nx_l> for #ty {
             fn kinematics(&self, y: &#sv<f64, #ny_l>, x: &#sv<f64, #nx_l>, ydot: &mut #sv<f64, #ny_l>) {
                 full_kinematics(y, x, ydot);
@@ -232,6 +256,12 @@ pub fn emit_spatial_glue(
             }
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let zero_impl = if orders.zero {
+        quote! {
         impl #rt::ZeroOrderModel<7, 6> for #ty {
             fn kinematics(&self, y0: &#sv<f64, 7>, x0: &#sv<f64, 6>, ydot0: &mut #sv<f64, 7>) {
                 zero_kinematics(y0, x0, ydot0);
@@ -248,6 +278,12 @@ pub fn emit_spatial_glue(
             }
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let first_impl = if orders.first {
+        quote! {
         impl #rt::FirstOrderModel<7, 6, #ny1_l, #nx1_l> for #ty {
             fn mass_matrix(&self, m: &mut #sm<f64, #nx1_l, #nx1_l>) {
                 first_mass(&#sv::zeros(), m);
@@ -274,6 +310,51 @@ pub fn emit_spatial_glue(
             #rates
         }
 
+        }
+    } else {
+        quote! {}
+    };
+    let not_generated = |kind: TokenStream| {
+        quote! { #rt::ModelKind::#kind => Err(#rt::SimulateError::NotGenerated(#rt::ModelKind::#kind)), }
+    };
+    let full_arm = if orders.full {
+        quote! {
+            #rt::ModelKind::Full => {
+                #rt::simulate::full::<Self, #ny_l, #nx_l, #nf_l>(*self, &INFO, #nl_l, run, observer)
+            }
+        }
+    } else {
+        not_generated(quote!(Full))
+    };
+    let rigid_arm = if orders.zero {
+        quote! {
+            #rt::ModelKind::Rigid => #rt::simulate::rigid::<Self, 7, 6, 13, #ny1_l, #nx1_l, #ny_l, #nx_l>(
+                *self, #nl_l, run, observer,
+            ),
+        }
+    } else {
+        not_generated(quote!(Rigid))
+    };
+    let perturbation_arm = if orders.first {
+        quote! {
+            #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
+                Self, 7, 6, #ny1_l, #nx1_l, #ny_l, #nx_l, #np_l, #n1_l,
+            >(*self, &INFO, #nl_l, run, observer),
+        }
+    } else {
+        not_generated(quote!(Perturbation))
+    };
+    let generated = crate::glue::generated_models(orders);
+    let momentum_of_state = if orders.full {
+        quote! { #rt::FullModel::momentum(self, &y, &x) }
+    } else {
+        quote! {
+            let mut out = #sv::<f64, 6>::zeros();
+            momentum(&y, &x, &mut out);
+            #rt::Momentum { linear: [out[0], out[1], out[2]], angular: [out[3], out[4], out[5]] }
+        }
+    };
+    let body_impls = quote! {
         /// THEORY P12 and 4.6 in space: `R = R0 + R1`, `e = e0 ⊗ exp(π1/2)` (that is
         /// `C = C0 exp(π̃1)`), `q = q1`, `x = x0 + x1`; the split sends the rigid part to zero
         /// order and starts the first-order rigid perturbations at zero.
@@ -357,24 +438,19 @@ pub fn emit_spatial_glue(
                 observer: &mut #rt::Observer<'_>,
             ) -> Result<#rt::RunOutcome, #rt::SimulateError> {
                 match run.model {
-                    #rt::ModelKind::Full => {
-                        #rt::simulate::full::<Self, #ny_l, #nx_l, #nf_l>(*self, &INFO, #nl_l, run, observer)
-                    }
-                    #rt::ModelKind::Rigid => #rt::simulate::rigid::<Self, 7, 6, 13, #ny1_l, #nx1_l, #ny_l, #nx_l>(
-                        *self, #nl_l, run, observer,
-                    ),
-                    #rt::ModelKind::Perturbation => #rt::simulate::perturbation::<
-                        Self, 7, 6, #ny1_l, #nx1_l, #ny_l, #nx_l, #np_l, #n1_l,
-                    >(*self, &INFO, #nl_l, run, observer),
+                    #full_arm
+                    #rigid_arm
+                    #perturbation_arm
                 }
             }
+            #generated
             fn state_energy(&self, y: &[f64], x: &[f64]) -> f64 {
                 let (y, x) = (#sv::<f64, #ny_l>::from_column_slice(y), #sv::<f64, #nx_l>::from_column_slice(x));
                 kinetic_energy(&y, &x) + potential_energy(&y)
             }
             fn state_momentum(&self, y: &[f64], x: &[f64]) -> #rt::Momentum {
                 let (y, x) = (#sv::<f64, #ny_l>::from_column_slice(y), #sv::<f64, #nx_l>::from_column_slice(x));
-                #rt::FullModel::momentum(self, &y, &x)
+                #momentum_of_state
             }
             /// The rotation angle from the inertial axes, rad.
             fn attitude(&self, y: &[f64]) -> f64 {
@@ -388,6 +464,10 @@ pub fn emit_spatial_glue(
                 None
             }
         }
+    };
+    module.item(quote! {
+        #declared_items #full_aliases #rigid_alias #first_alias
+        #full_impls #zero_impl #first_impl #body_impls
     });
     Ok(())
 }
