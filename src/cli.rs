@@ -39,8 +39,8 @@ enum Command {
         #[arg(long)]
         modes: Option<usize>,
         /// With --stats: count only the functions of these orders (`zero`, `first`, `full`,
-        /// comma-separated; the first order needs the zero order). A partial module has no
-        /// runtime glue yet, so it is for counting, not building.
+        /// comma-separated; the first order needs the zero order), as a `.body` with
+        /// `orders: [..];` generates them.
         #[arg(long, requires = "stats")]
         orders: Option<String>,
     },

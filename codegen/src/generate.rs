@@ -34,56 +34,7 @@ fn lit(n: usize) -> Literal {
     Literal::usize_unsuffixed(n)
 }
 
-/// Which orders of the equations a module holds (`orders: [zero, first];` in a `.body`). The
-/// glue implements the runtime's model traits for the orders present; `Body::simulate` of an
-/// absent model is `SimulateError::NotGenerated`, and `Body::generated` tells which exist.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Orders {
-    /// The zero order: the rigid model, and the operating point of the first order.
-    pub zero: bool,
-    /// The first order (with the zero order: the perturbation model).
-    pub first: bool,
-    /// The full nonlinear model (quasi and inertial coordinates, Schur solve, Jacobian).
-    pub full: bool,
-}
-
-impl Orders {
-    pub const ALL: Orders = Orders {
-        zero: true,
-        first: true,
-        full: true,
-    };
-
-    /// `zero`, `first`, `full` separated by commas; the first order needs the zero order.
-    pub fn parse(list: &str) -> Result<Orders, String> {
-        let mut o = Orders {
-            zero: false,
-            first: false,
-            full: false,
-        };
-        for w in list.split(',').map(str::trim) {
-            match w {
-                "zero" => o.zero = true,
-                "first" => o.first = true,
-                "full" => o.full = true,
-                _ => {
-                    return Err(format!(
-                        "unknown order `{w}`; expected `zero`, `first` or `full`"
-                    ));
-                }
-            }
-        }
-        if o.first && !o.zero {
-            return Err(
-                "the first order is taken about the zero-order motion: list `zero` too".into(),
-            );
-        }
-        if !(o.zero || o.full) {
-            return Err("no order selected".into());
-        }
-        Ok(o)
-    }
-}
+pub use crate::spec::Orders;
 
 struct Ctx<'m> {
     arena: &'m Arena,

@@ -219,10 +219,10 @@ impl Derived {
 
     /// The generated module: equations, constants and runtime glue.
     pub fn emit(&self) -> Result<Emitted, BuildError> {
-        self.emit_orders(Orders::ALL)
+        self.emit_orders(self.integrated.parsed.spec.orders)
     }
 
-    /// [`Derived::emit`] with only the functions of `orders` (no glue unless all of them).
+    /// [`Derived::emit`] with `orders` in place of the ones the `.body` declares.
     pub fn emit_orders(&self, orders: Orders) -> Result<Emitted, BuildError> {
         let parsed = &self.integrated.parsed;
         let (path, text) = (&parsed.source.path, &parsed.source.text);
@@ -354,10 +354,10 @@ impl SpatialDerived {
 
     /// The generated module.
     pub fn emit(&self) -> Result<Emitted, BuildError> {
-        self.emit_orders(Orders::ALL)
+        self.emit_orders(self.spec.orders)
     }
 
-    /// [`SpatialDerived::emit`] with only the functions of `orders` (no glue unless all).
+    /// [`SpatialDerived::emit`] with `orders` in place of the ones the `.body` declares.
     pub fn emit_orders(&self, orders: Orders) -> Result<Emitted, BuildError> {
         let naming = self.naming();
         let mut header = vec![

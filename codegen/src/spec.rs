@@ -281,6 +281,8 @@ pub struct BodySpec {
     pub mode_variants: Vec<usize>,
     /// Where the `variants` item is (for errors about one variant), when given.
     pub mode_variants_span: Option<SrcSpan>,
+    /// `orders: [..];`: the orders generated (all of them when the item is absent).
+    pub orders: Orders,
     /// `stiffening: geometric;`: every module is also generated with geometric stiffening
     /// (THEORY 6.1), as `<module>_stiff`. Where the item is, when given.
     pub stiffening: Option<SrcSpan>,
@@ -388,6 +390,8 @@ pub struct SpatialBodySpec {
     /// As [`BodySpec::mode_variants`]: every field of every appendage gets the count.
     pub mode_variants: Vec<usize>,
     pub mode_variants_span: Option<SrcSpan>,
+    /// As [`BodySpec::orders`].
+    pub orders: Orders,
 }
 
 impl SpatialBodySpec {
@@ -409,6 +413,57 @@ impl SpatialBodySpec {
             }
         }
         spec
+    }
+}
+
+/// Which orders of the equations a module holds (`orders: [zero, first];` in a `.body`). The
+/// glue implements the runtime's model traits for the orders present; `Body::simulate` of an
+/// absent model is `SimulateError::NotGenerated`, and `Body::generated` tells which exist.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Orders {
+    /// The zero order: the rigid model, and the operating point of the first order.
+    pub zero: bool,
+    /// The first order (with the zero order: the perturbation model).
+    pub first: bool,
+    /// The full nonlinear model (quasi and inertial coordinates, Schur solve, Jacobian).
+    pub full: bool,
+}
+
+impl Orders {
+    pub const ALL: Orders = Orders {
+        zero: true,
+        first: true,
+        full: true,
+    };
+
+    /// `zero`, `first`, `full` separated by commas; the first order needs the zero order.
+    pub fn parse(list: &str) -> Result<Orders, String> {
+        let mut o = Orders {
+            zero: false,
+            first: false,
+            full: false,
+        };
+        for w in list.split(',').map(str::trim) {
+            match w {
+                "zero" => o.zero = true,
+                "first" => o.first = true,
+                "full" => o.full = true,
+                _ => {
+                    return Err(format!(
+                        "unknown order `{w}`; expected `zero`, `first` or `full`"
+                    ));
+                }
+            }
+        }
+        if o.first && !o.zero {
+            return Err(
+                "the first order is taken about the zero-order motion: list `zero` too".into(),
+            );
+        }
+        if !(o.zero || o.full) {
+            return Err("no order selected".into());
+        }
+        Ok(o)
     }
 }
 

@@ -118,3 +118,45 @@ fn first_order_alone_at_two_modes_is_a_fraction_of_everything_at_sixteen() {
         assert!(emitted_ops(body, 2, "full") != small);
     }
 }
+
+/// `orders: [..];` in a `.body`: only those orders' functions and models are generated, an
+/// absent model's `simulate` is `NotGenerated`, and misspelt or inconsistent lists are refused
+/// where they are written.
+#[test]
+fn orders_item_selects_the_generated_models() {
+    let rel = "bodies/planar_beam.body";
+    let abs = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(rel);
+    let src = std::fs::read_to_string(&abs).unwrap();
+    let with = |item: &str| {
+        src.replacen(
+            "    param L = 2.0;",
+            &format!("    {item}\n    param L = 2.0;"),
+            1,
+        )
+    };
+    let (code, _) = generate_source(Path::new(rel), &with("orders: [zero, first];")).unwrap();
+    assert!(!code.contains("pub fn full_mass("));
+    assert!(code.contains("pub fn first_accel("));
+    let squeezed: String = code.chars().filter(|c| !c.is_whitespace()).collect();
+    assert!(squeezed.contains("SimulateError::NotGenerated(::quasiflex_runtime::ModelKind::Full"));
+    assert!(squeezed.contains("fngenerated(&self,model:::quasiflex_runtime::ModelKind)->bool"));
+    let (all, _) = generate_source(Path::new(rel), &with("orders: [full, zero, first];")).unwrap();
+    let (plain, _) = generate_source(Path::new(rel), &src).unwrap();
+    // The same module but for the source hash in the header.
+    assert_eq!(
+        all.lines().skip(1).collect::<Vec<_>>(),
+        plain.lines().skip(1).collect::<Vec<_>>()
+    );
+    for (item, message) in [
+        ("orders: [zero, frist];", "unknown order `frist`"),
+        ("orders: [first];", "list `zero` too"),
+        ("orders: [];", "the list of orders is empty"),
+        ("orders: [full, full];", "listed twice"),
+    ] {
+        let e = generate_source(Path::new(rel), &with(item))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(message), "{item}: {e}");
+        assert!(e.contains("planar_beam.body:5:"), "{item}: {e}");
+    }
+}

@@ -45,7 +45,7 @@ use crate::run::load_scene;
 use anyhow::{Context, bail};
 use cases::{CHECK_STEP, DP_CHECK_RTOL, MODE_LADDER, REF_STEP, cases, dopri, exp_rk4, model_name};
 use measure::{Row, max_diff, measure, median, reference_trace, time_case};
-use quasiflex_runtime::{Body, MotionKind, Registry};
+use quasiflex_runtime::{Body, ModelKind, MotionKind, Registry};
 use report::{Labels, Metric, error_vs_modes, summary, work_precision, write_csv};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -102,6 +102,13 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", args.out.display()))?;
 
     let &(ref_modes, ref_kind) = vars.last().expect("non-empty");
+    if !ref_kind.generated(ModelKind::Full) {
+        bail!(
+            "{path}: the chart's reference is the full model of `{}`, which its `orders:` leave \
+             out",
+            ref_kind.info().name
+        );
+    }
     eprintln!(
         "reference: full model, {} ({ref_modes} {}), exponential RK4 h = {REF_STEP:e} s",
         ref_kind.info().name,
@@ -140,7 +147,8 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     for (&(modes, vkind), same) in vars.iter().zip(&same) {
         let same = same.as_ref().unwrap_or(&reference);
         let first_row = rows.len();
-        for &case in &all {
+        // A body built with only some `orders:` runs only those models.
+        for &case in all.iter().filter(|c| vkind.generated(c.model)) {
             k += 1;
             let result = measure(&scene, &path, vkind, case, &reference, same, tip_scale);
             match &result {

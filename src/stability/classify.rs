@@ -123,7 +123,8 @@ pub fn failure(e: &SimulateError) -> (Failure, Option<f64>) {
         | SimulateError::StateSize { .. }
         | SimulateError::SchemeNotForModel(_)
         | SimulateError::PrescribedNotForModel(_)
-        | SimulateError::PrescribedSingular => (Failure::Other, None),
+        | SimulateError::PrescribedSingular
+        | SimulateError::NotGenerated(_) => (Failure::Other, None),
     }
 }
 

@@ -320,6 +320,8 @@ pub fn run(registry: &Registry, args: &StabilityArgs) -> anyhow::Result<()> {
     let lines: Vec<(ModelKind, &'static Method)> = lines()
         .into_iter()
         .filter(|(m, method)| models.contains(m) && methods.contains(&method.name))
+        // A body built with only some `orders:` runs only those models.
+        .filter(|(m, _)| points.iter().all(|p| p.body.generated(*m)))
         .filter(|(m, method)| {
             let split = matches!((method.scheme)(1e-3), Scheme::Split { .. });
             !(prescribed && (*m == ModelKind::Rigid || split))

@@ -767,3 +767,79 @@ pub(super) fn parse_variants(
     }
     Ok(())
 }
+
+/// `orders: [zero, first];`: only these orders are generated (the first order is taken about
+/// the zero-order motion, so it needs `zero`). Every unknown name is reported at itself.
+pub(super) fn parse_orders(input: ParseStream, cx: &mut Cx, key_span: SrcSpan) -> syn::Result<()> {
+    const EXAMPLE: &str = "as in `orders: [zero, first];`";
+    const NAMES: [&str; 3] = ["zero", "first", "full"];
+    expect_punct(
+        input,
+        ':',
+        &format!("expected `:` after `orders`, {EXAMPLE}"),
+    )?;
+    let g = expect_group(
+        input,
+        Delimiter::Bracket,
+        &format!("expected a list of orders in `[ ]`, {EXAMPLE}"),
+    )?;
+    let loc = cx.loc;
+    let mut bad: Vec<(SrcSpan, String)> = Vec::new();
+    let names = in_group(&g, |c: ParseStream| {
+        let mut names: Vec<String> = Vec::new();
+        while !c.is_empty() {
+            let id = expect_ident(c, &format!("expected an order, {EXAMPLE}"))?;
+            let name = id.to_string();
+            if !NAMES.contains(&name.as_str()) {
+                bad.push((
+                    loc.span(id.span()),
+                    format!(
+                        "unknown order `{name}`{}; expected `zero`, `first` or `full`",
+                        did_you_mean(&name, NAMES.into_iter())
+                    ),
+                ));
+            } else if names.contains(&name) {
+                bad.push((
+                    loc.span(id.span()),
+                    format!("order `{name}` is listed twice"),
+                ));
+            } else {
+                names.push(name);
+            }
+            if !c.is_empty() {
+                expect_punct(c, ',', "expected `,` or `]` after the order")?;
+            }
+        }
+        Ok(names)
+    })?;
+    expect_semi(input, "the orders")?;
+    let span = join(key_span, cx.sp(g.span_close()));
+    for (span, msg) in bad {
+        cx.error(span, msg);
+    }
+    let has = |n: &str| names.iter().any(|m| m == n);
+    let orders = crate::spec::Orders {
+        zero: has("zero"),
+        first: has("first"),
+        full: has("full"),
+    };
+    if names.is_empty() && g.stream().is_empty() {
+        cx.error(
+            cx.sp(g.span()),
+            format!("the list of orders is empty, {EXAMPLE}, or remove the item for all of them"),
+        );
+    } else if orders.first && !orders.zero {
+        cx.error(
+            span,
+            "the first order is taken about the zero-order motion: list `zero` too".to_string(),
+        );
+    }
+    match &cx.d.orders {
+        Some((_, first)) => {
+            let first = *first;
+            cx.duplicate("`orders`", key_span, first)
+        }
+        None => cx.d.orders = Some((orders, span)),
+    }
+    Ok(())
+}

@@ -2,7 +2,9 @@
 //! strain_energy), appendages and their items; fields, hub, loads, point masses and variants
 //! are in `attach.rs`.
 
-use super::attach::{parse_field, parse_hub_args, parse_load, parse_point_mass, parse_variants};
+use super::attach::{
+    parse_field, parse_hub_args, parse_load, parse_orders, parse_point_mass, parse_variants,
+};
 use super::expr::parse_expr;
 use super::lex::{Locator, join};
 use super::state::{Cx, DraftAppendage, DraftHub, DraftOrigin};
@@ -238,6 +240,7 @@ pub(super) fn parse_item(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
         "load" => parse_load(input, cx)?,
         "mass" => parse_point_mass(input, cx)?,
         "variants" => parse_variants(input, cx, key_span)?,
+        "orders" => parse_orders(input, cx, key_span)?,
         "stiffening" => {
             expect_punct(input, ':', "expected `:` after `stiffening`")?;
             let v = expect_ident(

@@ -20,6 +20,7 @@
 //!          | "load" IDENT ":" "force" "(" DIR ")" "at" IDENT "=" expr ";"
 //!          | "mass" IDENT ":" "point" "(" "mass" "=" expr ")" "at" IDENT "=" expr ";"
 //!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//!          | "orders" ":" "[" ORDER ("," ORDER)* ","? "]" ";"     ORDER = zero | first | full
 //!          | "stiffening" ":" "geometric" ";"
 //! hubarg  := ("mass" | "inertia") "=" expr
 //! DIR     := "body_x" | "body_y" | "inertial_x" | "inertial_y"
@@ -47,6 +48,7 @@
 //!          | "load" IDENT ":" "force" "(" SDIR ")" "at" IDENT "(" IDENT "=" expr ")" ";"
 //!          | "load" IDENT ":" "gravity" "(" ("inertial_x" | "inertial_y" | "inertial_z") ")" ";"
 //!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//!          | "orders" ":" "[" ORDER ("," ORDER)* ","? "]" ";"     ORDER = zero | first | full
 //! shubarg := "mass" "=" expr | "center" "=" vec3 | "inertia" "=" "[" vec3 "," vec3 "," vec3 "]"
 //! appitem := "root" "=" vec3 ";"
 //!          | "direction" "=" "-"? ("x" | "y" | "z") ";"
@@ -151,6 +153,7 @@ const ITEM_KEYS: &[&str] = &[
     "load",
     "mass",
     "variants",
+    "orders",
     "stiffening",
 ];
 
@@ -163,6 +166,7 @@ const SPATIAL_KEYS: &[&str] = &[
     "appendage",
     "load",
     "variants",
+    "orders",
 ];
 
 /// Every top-level key of either motion kind (parsed, then judged against the motion).
@@ -178,6 +182,7 @@ const TOP_KEYS: &[&str] = &[
     "load",
     "mass",
     "variants",
+    "orders",
     "stiffening",
     "appendage",
 ];

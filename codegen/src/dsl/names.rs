@@ -454,6 +454,7 @@ fn finish_planar(
         loads: d.loads.into_iter().map(|l| l.spec).collect(),
         mode_variants,
         mode_variants_span,
+        orders: d.orders.map_or(crate::spec::Orders::ALL, |(o, _)| o),
         stiffening: d.stiffening,
     })
 }

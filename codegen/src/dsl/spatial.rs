@@ -272,6 +272,7 @@ pub(super) fn finish_spatial(
         loads: d.loads.into_iter().map(|l| l.spec).collect(),
         mode_variants,
         mode_variants_span,
+        orders: d.orders.map_or(crate::spec::Orders::ALL, |(o, _)| o),
     })
 }
 

@@ -99,6 +99,8 @@ pub(super) struct Draft {
     pub(super) variants: Option<(Vec<(usize, SrcSpan)>, SrcSpan)>,
     /// `stiffening: geometric;`: where it is.
     pub(super) stiffening: Option<SrcSpan>,
+    /// `orders: [..];` and the item's span.
+    pub(super) orders: Option<(crate::spec::Orders, SrcSpan)>,
     /// Appendages (spatial bodies), in declaration order.
     pub(super) appendages: Vec<DraftAppendage>,
     /// Top-level items only planar bodies have (`line`, `field`, `mass`, ..), parsed: the key

@@ -81,6 +81,7 @@ fn beam(len: f64, rho_a: f64, ei: f64, family: Family, origin: Origin) -> BodySp
         loads: vec![],
         mode_variants: vec![],
         mode_variants_span: None,
+        orders: crate::spec::Orders::ALL,
         stiffening: None,
     }
 }
