@@ -430,9 +430,6 @@ pub fn emit_planar_glue(
     } else {
         quote! {}
     };
-    let not_generated = |kind: TokenStream| {
-        quote! { #rt::ModelKind::#kind => Err(#rt::SimulateError::NotGenerated(#rt::ModelKind::#kind)), }
-    };
     let full_arm = if orders.full {
         quote! {
             #rt::ModelKind::Full => {
@@ -609,6 +606,12 @@ pub fn emit_planar_glue(
         #full_impls #zero_impl #first_impl #body_impls
     });
     Ok(())
+}
+
+/// The `simulate` match arm of a model the module's `orders:` leave out.
+pub(crate) fn not_generated(kind: TokenStream) -> TokenStream {
+    let rt = quote!(::quasiflex_runtime);
+    quote! { #rt::ModelKind::#kind => Err(#rt::SimulateError::NotGenerated(#rt::ModelKind::#kind)), }
 }
 
 /// `Body::generated` of a module with only some orders; a module with every order keeps the

@@ -8,7 +8,6 @@ use crate::body::SpatialIntegrals;
 use crate::emit::{EmitError, RustModule, float_lits};
 use crate::generate::Orders;
 use crate::spec::FieldKind;
-use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
 /// Deflection tables of a spatial body: for each appendage and each body axis along which
@@ -314,9 +313,6 @@ pub fn emit_spatial_glue(
     } else {
         quote! {}
     };
-    let not_generated = |kind: TokenStream| {
-        quote! { #rt::ModelKind::#kind => Err(#rt::SimulateError::NotGenerated(#rt::ModelKind::#kind)), }
-    };
     let full_arm = if orders.full {
         quote! {
             #rt::ModelKind::Full => {
@@ -324,7 +320,7 @@ pub fn emit_spatial_glue(
             }
         }
     } else {
-        not_generated(quote!(Full))
+        crate::glue::not_generated(quote!(Full))
     };
     let rigid_arm = if orders.zero {
         quote! {
@@ -333,7 +329,7 @@ pub fn emit_spatial_glue(
             ),
         }
     } else {
-        not_generated(quote!(Rigid))
+        crate::glue::not_generated(quote!(Rigid))
     };
     let perturbation_arm = if orders.first {
         quote! {
@@ -342,7 +338,7 @@ pub fn emit_spatial_glue(
             >(*self, &INFO, #nl_l, run, observer),
         }
     } else {
-        not_generated(quote!(Perturbation))
+        crate::glue::not_generated(quote!(Perturbation))
     };
     let generated = crate::glue::generated_models(orders);
     let momentum_of_state = if orders.full {
