@@ -57,6 +57,9 @@ enum Command {
     Run(crate::run::RunArgs),
     /// Work-precision charts: every model x integrator x mode count against a reference.
     Chart(crate::chart::ChartArgs),
+    /// The cheapest model, mode count, stiffening and integrator within a tolerance, from a
+    /// few probe runs; writes the chosen scene (`--verify` runs it against the reference).
+    Plan(crate::plan::PlanArgs),
     /// Stability maps: step (or tolerance) x a scene parameter, each cell classed by outcome.
     Stability(crate::stability::StabilityArgs),
     /// Run a grid of scene variants across cores, one summary CSV row per case; shard it over
@@ -105,6 +108,7 @@ pub fn main_from(registry: &Registry, args: impl IntoIterator<Item = OsString>) 
         Command::Check { body, states } => crate::check::run(registry, &body, states),
         Command::Run(args) => crate::run::run(registry, &args),
         Command::Chart(args) => crate::chart::run(registry, &args),
+        Command::Plan(args) => crate::plan::run(registry, &args),
         Command::Stability(args) => crate::stability::run(registry, &args),
         Command::Sweep(args) => crate::sweep::run(registry, &args),
         Command::Bodies => {

@@ -11,7 +11,7 @@
 //! }
 //! ```
 //!
-//! Owns the CLI (`run`, `chart`, `stability`, `sweep`, `expand`, `check`), scene runs and their reports; it must not
+//! Owns the CLI (`run`, `chart`, `plan`, `stability`, `sweep`, `expand`, `check`), scene runs and their reports; it must not
 //! re-implement physics that belongs to a crate (derivation: `quasiflex-codegen`; integration:
 //! `quasiflex-runtime`; reference equations: `quasiflex-bodies::hand`) nor name a body: bodies
 //! come from the registry it is given.
@@ -20,6 +20,7 @@ pub mod chart;
 pub mod check;
 pub mod cli;
 pub mod expand;
+pub mod plan;
 pub mod plot;
 pub mod plots;
 pub mod record;

@@ -41,7 +41,7 @@ impl Attitude {
 }
 
 /// Records only what the errors need: the attitude and the tip deflection at each output time.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct Trace {
     pub t: Vec<f64>,
     pub attitude: Vec<Attitude>,
