@@ -191,6 +191,41 @@ pub fn one_two_five_below(v: f64) -> Option<f64> {
     Some(r)
 }
 
+/// What the modes beyond the last of `modal_tip` would add to the tip, m, from a power law
+/// `c_k = C k^(−p)` fitted (least squares in logs) to the modes of the upper half that carry
+/// more than 1e-6 of the largest: `Σ_{k>N} C k^(−p) ≈ C N^(1−p) / (p − 1)`. `None` where fewer
+/// than two modes carry anything there or the fit does not decay faster than `1/k` (the sum
+/// would not converge: no estimate rather than a wrong one). Modes a load leaves at rest by
+/// symmetry (`c_k = 0`) are skipped, not fitted as zero.
+pub fn tail_beyond(modal_tip: &[f64]) -> Option<(f64, f64)> {
+    let n = modal_tip.len();
+    let peak = modal_tip.iter().copied().fold(0.0, f64::max);
+    let pts: Vec<(f64, f64)> = modal_tip
+        .iter()
+        .enumerate()
+        .skip(n / 2)
+        .filter(|(_, c)| **c > 1e-6 * peak)
+        .map(|(k, c)| (((k + 1) as f64).ln(), c.ln()))
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let m = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), (x, y)| (a + x, b + y));
+    let (mx, my) = (sx / m, sy / m);
+    let sxx: f64 = pts.iter().map(|(x, _)| (x - mx).powi(2)).sum();
+    let sxy: f64 = pts.iter().map(|(x, y)| (x - mx) * (y - my)).sum();
+    let p = -sxy / sxx;
+    if p.is_nan() || p <= 1.0 {
+        return None;
+    }
+    let c = (my + p * mx).exp();
+    // Half the modes carry the tip where the fit found them (a load at a symmetry point
+    // excites every other mode): scale the sum by the share of the fitted modes that carry.
+    let share = m / (n - n / 2) as f64;
+    Some((share * c * (n as f64).powf(1.0 - p) / (p - 1.0), p))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -259,6 +294,34 @@ mod tests {
         let flat = TolModel::from_pair(1e-5, 1e-7, Errors::new(1e-9, 0.0), [1000, 1000]);
         assert_eq!(flat.steps_at(1e-3), 1000.0);
         assert_eq!(m.rtol_for(1e-20, Target::Tip, 1e-3), None);
+    }
+
+    /// An exact power law over every mode and over every other mode (a symmetric load).
+    #[test]
+    fn the_tail_of_a_power_law() {
+        let c: Vec<f64> = (1..=32).map(|k| 2e-3 * (k as f64).powf(-3.0)).collect();
+        let (tail, p) = tail_beyond(&c).unwrap();
+        assert!((p - 3.0).abs() < 1e-9, "{p}");
+        // Σ_{k>32} 2e-3 k^-3 = 9.5e-8 (to 1.6 %, the integral's error at N = 32).
+        let exact: f64 = (33..200_000).map(|k| 2e-3 * (k as f64).powf(-3.0)).sum();
+        assert!((tail / exact - 1.0).abs() < 0.05, "{tail} vs {exact}");
+        let odd: Vec<f64> = c
+            .iter()
+            .enumerate()
+            .map(|(k, v)| if k % 2 == 1 { *v } else { 0.0 })
+            .collect();
+        let (tail_odd, _) = tail_beyond(&odd).unwrap();
+        let exact_odd: f64 = (33..200_000)
+            .filter(|k| k % 2 == 0)
+            .map(|k| 2e-3 * (k as f64).powf(-3.0))
+            .sum();
+        assert!(
+            (tail_odd / exact_odd - 1.0).abs() < 0.1,
+            "{tail_odd} vs {exact_odd}"
+        );
+        // No decay faster than 1/k, or nothing to fit: no estimate.
+        assert_eq!(tail_beyond(&[1e-3; 16]), None);
+        assert_eq!(tail_beyond(&[1.0, 0.0, 0.0, 0.0]), None);
     }
 
     #[test]

@@ -87,6 +87,10 @@ struct Probe {
     eps: f64,
     /// The largest rotation rate, rad/s.
     spin: f64,
+    /// Per elastic coordinate `k`, the largest `|φ_k(tip) q_k|` over the output times, m: how
+    /// much each mode carries of the tip (the loads' participation in it, amplified or not by
+    /// where their spectrum lies against its frequency).
+    modal_tip: Vec<f64>,
 }
 
 #[derive(Default)]
@@ -94,6 +98,7 @@ struct ProbeSink {
     trace: Trace,
     eps: f64,
     spin: f64,
+    modal_tip: Vec<f64>,
 }
 
 impl Sink for ProbeSink {
@@ -111,6 +116,16 @@ impl Sink for ProbeSink {
             MotionKind::Spatial => o.x[3..6].iter().map(|w| w * w).sum::<f64>().sqrt(),
         };
         self.spin = self.spin.max(rate);
+        let info = body.info();
+        self.modal_tip.resize(info.n_modes, 0.0);
+        for ((c, phi), q) in self
+            .modal_tip
+            .iter_mut()
+            .zip(info.tip_modes)
+            .zip(info.modal(o.y))
+        {
+            *c = c.max((phi * q).abs());
+        }
         Ok(())
     }
 }
@@ -169,6 +184,7 @@ impl<'a> Probes<'a> {
                         steps: sim.stats.steps.max(1),
                         eps: sink.eps,
                         spin: sink.spin,
+                        modal_tip: sink.modal_tip,
                     })
                 } else {
                     Err("non-finite tip deflection".into())
@@ -565,6 +581,30 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     ));
     let elastic = elastic_of(&truncation);
     notes.push(format!(
+        "modal participation in the tip, max|φ_k(tip) q_k| of the {}-mode reference (modes under \
+         1e-9 of the largest left out): {}; {}",
+        truncation.reference_modes,
+        {
+            let peak = truncation.modal_tip.iter().copied().fold(0.0, f64::max);
+            truncation
+                .modal_tip
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| **c > 1e-9 * peak)
+                .map(|(k, c)| format!("{}: {c:.1e}", k + 1))
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
+        match truncation.tail {
+            Some((tail, p)) => format!(
+                "the modes beyond it would add at most about {tail:.1e} m (the sum of their maxima, fit \
+                 c_k ∝ k^-{p:.2}): the chart's and the plan's errors are against the reference, not \
+                 against this"
+            ),
+            None => "no power law fits its last modes: the reference's own truncation is not estimated".into(),
+        }
+    ));
+    notes.push(format!(
         "truncation, full models against the {}-mode reference ({}, exponential RK4 h = {} s): {}",
         truncation.reference_modes,
         truncation.reference_name,
@@ -872,6 +912,11 @@ struct Truncation {
     reference_trace: Trace,
     /// The reference's largest |tip|, m.
     tip_scale: f64,
+    /// Each reference mode's largest share of the tip, m.
+    modal_tip: Vec<f64>,
+    /// What the modes beyond the reference's would add to its tip (m), and the power law's
+    /// exponent, where one fits.
+    tail: Option<(f64, f64)>,
 }
 
 fn truncation_probes(
@@ -890,10 +935,15 @@ fn truncation_probes(
             ModelKind::Perturbation
         }
     };
-    let reference_trace = probes
+    let (reference_trace, modal_tip) = probes
         .run(reference, ModelKind::Full, exp_rk4(h))
-        .map(|p| p.trace.clone())
+        .map(|p| (p.trace.clone(), p.modal_tip.clone()))
         .map_err(|e| format!("the reference's probe failed: {e}"))?;
+    // A spatial body's coordinates run field by field: one power law does not fit them.
+    let tail = match reference.info().motion {
+        MotionKind::Planar => estimate::tail_beyond(&modal_tip),
+        MotionKind::Spatial => None,
+    };
     let tip = reference_trace.tip_scale();
     let mut by_modes = Vec::new();
     for &(n, b) in &candidates {
@@ -908,6 +958,8 @@ fn truncation_probes(
         reference_name: reference.info().name,
         reference_trace,
         tip_scale: tip,
+        modal_tip,
+        tail,
     })
 }
 
