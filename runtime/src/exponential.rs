@@ -224,6 +224,12 @@ where
     DefaultAllocator: Allocator<D, D> + Allocator<D>,
 {
     let (rows, cols) = a.shape_generic();
+    // Balancing never ends on a non-finite entry, nor on one whose square overflows (nalgebra's
+    // loops halve an infinite column norm for ever): a state that ran away must reach the
+    // caller's finiteness check, not hang. No model's `h L` comes near 1e150.
+    if a.iter().any(|v| !(v.abs() < 1e150)) {
+        return std::array::from_fn(|_| OMatrix::from_element_generic(rows, cols, f64::NAN));
+    }
     let mut b = a.clone();
     let d = balance_parlett_reinsch(&mut b);
     // ‖B‖∞, the largest absolute row sum.
@@ -540,6 +546,28 @@ mod tests {
             a * (omega * t).cos() + p * t.cos(),
             -a * omega * (omega * t).sin() - p * t.sin(),
         )
+    }
+
+    /// A block with an infinite, NaN or overflowing-when-squared entry (a state that ran away)
+    /// gives NaN operators at once: balancing it loops forever (it did, in a planner probe of a
+    /// runaway re-linearising run), and the caller reports NaN operators as a non-finite state.
+    #[test]
+    fn a_non_finite_block_is_reported_not_balanced() {
+        for bad in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY, 1e170] {
+            let a = Matrix2::new(0.0, 1.0, bad, 0.0);
+            let ops = phi_scaled_taylor(&a);
+            assert!(ops.iter().all(|m| m.iter().all(|v| v.is_nan())), "{bad}");
+            let d = DMatrix::from_row_slice(3, 3, &[0.0, 1.0, 0.0, -4.0, 0.0, bad, 0.0, 0.0, 1.0]);
+            assert!(
+                phi_scaled_taylor(&d)
+                    .iter()
+                    .all(|m| m.iter().all(|v| v.is_nan()))
+            );
+        }
+        // A finite block is still balanced and summed: φ0 of [[0, 1], [−1, 0]] is the rotation.
+        let ops = phi_scaled_taylor(&Matrix2::new(0.0, 1.0, -1.0, 0.0));
+        assert!((ops[0][(0, 0)] - 1f64.cos()).abs() < 1e-15);
+        assert!((ops[0][(0, 1)] - 1f64.sin()).abs() < 1e-15);
     }
 
     #[test]

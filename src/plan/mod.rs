@@ -191,9 +191,27 @@ impl<'a> Probes<'a> {
                 }
             }
             Ok(_) => Err("stopped before the end".into()),
-            Err(e) => Err(format!("{e:#}")),
+            // The reason, without the scene path and the monitors' afterword.
+            Err(e) => Err({
+                let msg = format!("{e:#}");
+                let msg = msg
+                    .split_once("integration failed: ")
+                    .map_or(msg.as_str(), |(_, r)| r);
+                msg.split_once("; but the model had left")
+                    .map_or(msg, |(r, _)| r)
+                    .to_string()
+            }),
         };
         self.wall += start.elapsed().as_secs_f64();
+        match &result {
+            Ok(p) => eprintln!(
+                "probe {:3}: {key}: {:.2} ms, {} steps",
+                self.done.len() + 1,
+                p.wall * 1e3,
+                p.steps
+            ),
+            Err(e) => eprintln!("probe {:3}: {key}: failed: {e}", self.done.len() + 1),
+        }
         self.done.push((key, result));
         self.done
             .last()
@@ -571,12 +589,19 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
                 "not needed (its estimated error {:.1e} is under a quarter of TOL)",
                 stiff_error.on(target)
             ),
-            (false, false) if ratio > STIFFEN_ALWAYS_ABOVE => format!(
-                "needed, but the body has no stiffened variant (declare `stiffening: geometric;`); \
-                 its estimated error {:.1e} is charged to every elastic candidate",
+            (false, false)
+                if ratio > STIFFEN_ALWAYS_ABOVE || stiff_error.on(target) > 0.25 * tol =>
+            {
+                format!(
+                    "needed, but the body has no stiffened variant (declare `stiffening: geometric;`); \
+                     its estimated error {:.1e} is charged to every elastic candidate",
+                    stiff_error.on(target)
+                )
+            }
+            (false, false) => format!(
+                "not needed (its estimated error {:.1e} is under a quarter of TOL)",
                 stiff_error.on(target)
             ),
-            (false, false) => format!("not needed (estimated error {:.1e})", stiff_error.on(target)),
         }
     ));
     let elastic = elastic_of(&truncation);
@@ -604,6 +629,15 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
             None => "no power law fits its last modes: the reference's own truncation is not estimated".into(),
         }
     ));
+    if truncation.by_modes.len() == 1
+        && truncation.by_modes[0].1.info().name == truncation.reference_name
+    {
+        notes.push(
+            "truncation: not measured, the body has one mode count (declare `variants: modes = [..]` \
+             with more modes than it)"
+                .into(),
+        );
+    }
     notes.push(format!(
         "truncation, full models against the {}-mode reference ({}, exponential RK4 h = {} s): {}",
         truncation.reference_modes,
