@@ -342,3 +342,81 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
         "chart {charted} vs {expected}"
     );
 }
+
+/// The tip deflection at every output time of a `quasiflex run` CSV.
+fn tips(csv_path: &Path) -> Vec<f64> {
+    let mut rdr = csv::Reader::from_path(csv_path).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = h.iter().position(|c| c == "tip_deflection").unwrap();
+    rdr.records()
+        .map(|r| r.unwrap()[col].parse().unwrap())
+        .collect()
+}
+
+/// Truncation against the 32-mode reference (`reference: modes = 32;`, the full model alone):
+/// the full model with 16 modes is not the reference, so its tip error is not zero, and it is
+/// smaller than the 8-mode model's. Each run with the chart's reference integrator
+/// (exponential RK4, h = 1e-4 s), whose own error is far below these.
+#[test]
+fn sixteen_modes_are_measured_against_thirty_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |body: &str| {
+        let text = SCENE
+            .replace("body = \"planar_beam\"", &format!("body = \"{body}\""))
+            .replace("model = \"perturbation\"", "model = \"full\"")
+            .replace(
+                "method = \"dopri5\"\nrtol = 1e-9\natol = 1e-12",
+                "method = \"exp_rk4\"\nstep = 1e-4",
+            );
+        let s = dir.path().join(format!("{body}.toml"));
+        std::fs::write(&s, text).unwrap();
+        let csv = dir.path().join(format!("{body}.csv"));
+        quasiflex(&["run", s.to_str().unwrap(), "--out", csv.to_str().unwrap()]);
+        tips(&csv)
+    };
+    let reference = run("planar_beam_n32");
+    let scale = reference.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+    let error = |body: &str| {
+        let t = run(body);
+        assert_eq!(t.len(), reference.len());
+        t.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let (e8, e16) = (error("planar_beam_n8"), error("planar_beam_n16"));
+    eprintln!(
+        "tip truncation against 32 modes: 8 modes {e8:.3e} m ({:.3e}), 16 modes {e16:.3e} m ({:.3e}); max|tip| {scale:.3e} m",
+        e8 / scale,
+        e16 / scale
+    );
+    assert!(scale > 1e-6, "{scale}");
+    assert!(e16 > 0.0 && e16 < e8, "{e16} vs {e8}");
+}
+
+/// The reference module has the full model alone: the perturbation and rigid models of
+/// `planar_beam_n32` are `SimulateError::NotGenerated`, typed, before any step.
+#[test]
+fn the_full_only_reference_refuses_the_other_models() {
+    use quasiflex_runtime::{ModelKind, Scene, Scheme, SimulateError};
+    let body = quasiflex_bodies::REGISTRY.get("planar_beam_n32").unwrap();
+    let scene = Scene::from_toml_str(SCENE, "slew1.toml").unwrap();
+    for model in [ModelKind::Perturbation, ModelKind::Rigid] {
+        let mut rec = quasiflex::record::Recorder::default();
+        let e = quasiflex::run::simulate(
+            &scene,
+            "slew1.toml",
+            body,
+            model,
+            Scheme::Spec(scene.integrator),
+            &mut rec,
+        )
+        .unwrap_err();
+        let typed = e.downcast_ref::<SimulateError>();
+        assert!(
+            matches!(typed, Some(SimulateError::NotGenerated(m)) if *m == model),
+            "{model:?}: {e:#}"
+        );
+    }
+    assert!(body.generated(ModelKind::Full));
+}

@@ -1,7 +1,8 @@
 //! The registry is the folder: it names exactly the `.body` files of `bodies/` (each file's
-//! stem), each followed by the mode-count variants its file declares, in that order, each
-//! module directly followed by its geometrically stiffened twin (`_stiff`) when the file
-//! declares `stiffening: geometric;`, and each entry is what the file declares.
+//! stem), each followed by the mode-count variants its file declares, in that order, then its
+//! reference (`reference: modes = N;`, the full model only), each module directly followed by
+//! its geometrically stiffened twin (`_stiff`) when the file declares `stiffening: geometric;`,
+//! and each entry is what the file declares.
 
 use quasiflex_bodies::REGISTRY;
 use quasiflex_codegen::pipeline::{Source, module_name};
@@ -30,7 +31,12 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
                 .map(|fl| fl.family.modes())
                 .sum();
             want.push((stem.clone(), n, spec.name.clone(), false));
-            for &k in &spec.mode_variants {
+            for k in spec
+                .mode_variants
+                .iter()
+                .copied()
+                .chain(spec.reference.map(|r| r.modes))
+            {
                 let n: usize = spec.appendages.iter().map(|a| a.fields.len() * k).sum();
                 want.push((format!("{stem}_n{k}"), n, spec.name.clone(), false));
             }
@@ -48,6 +54,9 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
         push(stem.clone(), own);
         for &k in &parsed.spec.mode_variants {
             push(format!("{stem}_n{k}"), k);
+        }
+        if let Some(r) = parsed.spec.reference {
+            push(format!("{stem}_n{}", r.modes), r.modes);
         }
     }
     let got: Vec<(String, usize, String, bool)> = REGISTRY
@@ -71,4 +80,46 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
         assert_eq!(i.velocities.len(), i.rigid_velocities + i.n_modes);
         assert_eq!(i.mode_shapes.len(), i.stations.len() * i.n_modes);
     }
+}
+
+/// A reference module has the full model alone; every other module of the registry has every
+/// model (no shipped body declares `orders:`).
+#[test]
+fn references_are_full_only() {
+    use quasiflex_runtime::ModelKind;
+    let references = ["planar_beam_n32", "spin_arm_n16", "spin_arm_n16_stiff"];
+    for b in REGISTRY.bodies() {
+        let name = b.info().name;
+        let reference = references.contains(&name);
+        assert!(b.generated(ModelKind::Full), "{name}");
+        for m in [ModelKind::Rigid, ModelKind::Perturbation] {
+            assert_eq!(b.generated(m), !reference, "{name}: {m:?}");
+        }
+    }
+}
+
+/// `Registry::variants_of` keeps a body's stiffening: the stiffened spin arm's family is the
+/// stiffened modules of every count, the unstiffened one's the others (the registry holds both
+/// at each count, the unstiffened first).
+#[test]
+fn variants_of_keep_the_stiffening() {
+    for (name, stiff) in [("spin_arm", false), ("spin_arm_stiff", true)] {
+        let body = REGISTRY.get(name).unwrap();
+        let family = REGISTRY.variants_of(body);
+        let got: Vec<(usize, bool)> = family
+            .iter()
+            .map(|b| (b.info().n_modes, b.info().stiffening))
+            .collect();
+        assert_eq!(
+            got,
+            [(2, stiff), (4, stiff), (8, stiff), (16, stiff)],
+            "{name}"
+        );
+    }
+    let plain: Vec<&str> = REGISTRY
+        .variants("spin_arm")
+        .iter()
+        .map(|b| b.info().name)
+        .collect();
+    assert_eq!(plain, ["spin_arm_n2", "spin_arm", "spin_arm_n8", "spin_arm_n16"]);
 }

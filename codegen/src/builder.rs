@@ -10,8 +10,8 @@
 use crate::emit::OpCount;
 use crate::error::SourceError;
 use crate::pipeline::{Emitted, Source, module_name};
-use crate::spec::Declared;
-use std::collections::BTreeMap;
+use crate::spec::{Declared, Orders, Reference, SrcSpan};
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -47,6 +47,9 @@ pub enum BuildError {
         "mode-count variants were given for `{stem}`, but no body file `{stem}.body` is in this build"
     )]
     UnknownVariantBody { stem: String },
+    /// Orders or a reference were given for a body the build does not have.
+    #[error("{what} were given for `{stem}`, but no body file `{stem}.body` is in this build")]
+    UnknownBody { stem: String, what: &'static str },
     #[error(
         "OUT_DIR is not set and no out_dir was given (call Builder::out_dir outside build scripts)"
     )]
@@ -97,6 +100,8 @@ pub struct Builder {
     files: Vec<PathBuf>,
     dirs: Vec<PathBuf>,
     variants: BTreeMap<String, Vec<usize>>,
+    orders: BTreeMap<String, Orders>,
+    references: BTreeMap<String, usize>,
     out_dir: Option<PathBuf>,
     registry_file: String,
     cargo_metadata: bool,
@@ -115,6 +120,8 @@ impl Builder {
             files: Vec::new(),
             dirs: Vec::new(),
             variants: BTreeMap::new(),
+            orders: BTreeMap::new(),
+            references: BTreeMap::new(),
             out_dir: None,
             registry_file: REGISTRY_FILE.into(),
             cargo_metadata: true,
@@ -144,6 +151,24 @@ impl Builder {
             .entry(stem.to_string())
             .or_default()
             .extend_from_slice(modes);
+        self
+    }
+
+    /// Generates only `orders` of the body of the file stem `stem` and of its variants (the
+    /// builder's `orders: [..];`; its reference keeps the full model alone). If the file
+    /// declares `orders:` too, the two must agree: a build that says two things is refused at
+    /// the file's item rather than one of them silently winning.
+    pub fn orders(mut self, stem: &str, orders: Orders) -> Self {
+        self.orders.insert(stem.to_string(), orders);
+        self
+    }
+
+    /// Also generates the body of the file stem `stem` with `modes` modes in every field and
+    /// the full model only, as the module `<stem>_n<modes>`: the builder's `reference: modes =
+    /// N;`, under the same rules (more modes than the body's own and every variant's; if the
+    /// file declares a reference too, they must agree).
+    pub fn reference(mut self, stem: &str, modes: usize) -> Self {
+        self.references.insert(stem.to_string(), modes);
         self
     }
 
@@ -237,13 +262,27 @@ impl Builder {
             }
         }
         let files = self.body_files()?;
-        for stem in self.variants.keys() {
-            if !files.iter().any(|p| module_name(p) == *stem) {
-                return Err(BuildError::UnknownVariantBody { stem: stem.clone() });
+        let known = |stem: &String| files.iter().any(|p| module_name(p) == *stem);
+        if let Some(stem) = self.variants.keys().find(|s| !known(s)) {
+            return Err(BuildError::UnknownVariantBody { stem: stem.clone() });
+        }
+        for (what, mut stems) in [
+            (
+                "orders",
+                Box::new(self.orders.keys()) as Box<dyn Iterator<Item = &String>>,
+            ),
+            ("a reference", Box::new(self.references.keys())),
+        ] {
+            if let Some(stem) = stems.find(|s| !known(s)) {
+                return Err(BuildError::UnknownBody {
+                    stem: stem.clone(),
+                    what,
+                });
             }
         }
         let mut errors = Vec::new();
-        let mut emitted: Vec<(Emitted, f64)> = Vec::new();
+        // Each module, its generation time and whether it is a reference.
+        let mut emitted: Vec<(Emitted, f64, bool)> = Vec::new();
         let mut modules: BTreeMap<String, PathBuf> = BTreeMap::new();
         for path in &files {
             match self.generate_file(path, &mut modules) {
@@ -261,7 +300,11 @@ impl Builder {
             source,
         })?;
         let mut out = Vec::with_capacity(emitted.len());
-        for (e, seconds) in &emitted {
+        let mut references = BTreeSet::new();
+        for (e, seconds, reference) in &emitted {
+            if *reference {
+                references.insert(e.naming.module.clone());
+            }
             let target = out_dir.join(format!("{}.rs", e.naming.module));
             let written = write_if_changed(&target, &e.code)?;
             out.push(Generated {
@@ -273,7 +316,10 @@ impl Builder {
                 seconds: *seconds,
             });
         }
-        let registry = registry_source(&emitted.iter().map(|(e, _)| e).collect::<Vec<_>>());
+        let registry = registry_source(
+            &emitted.iter().map(|(e, _, _)| e).collect::<Vec<_>>(),
+            &references,
+        );
         write_if_changed(&out_dir.join(&self.registry_file), &registry)?;
         Ok(out)
     }
@@ -283,13 +329,41 @@ impl Builder {
         &self,
         path: &Path,
         modules: &mut BTreeMap<String, PathBuf>,
-    ) -> Result<Vec<(Emitted, f64)>, BuildError> {
+    ) -> Result<Vec<(Emitted, f64, bool)>, BuildError> {
         let start = Instant::now();
         let source = Source::read(path)?;
-        if let Declared::Spatial(spec) = source.parse_declared()? {
+        if let Declared::Spatial(mut spec) = source.parse_declared()? {
+            let own: Vec<_> = spec
+                .appendages
+                .iter()
+                .flat_map(|a| &a.fields)
+                .map(|f| (f.name.clone(), f.family.modes(), f.span))
+                .collect();
+            self.settle(
+                &source,
+                &own,
+                &spec.mode_variants,
+                spec.name_span,
+                (&mut spec.orders, spec.orders_span),
+                &mut spec.reference,
+            )?;
             return self.generate_spatial(path, source, spec, modules, start);
         }
-        let parsed = source.parse()?;
+        let mut parsed = source.parse()?;
+        let spec = &mut parsed.spec;
+        let own: Vec<_> = spec
+            .fields
+            .iter()
+            .map(|f| (f.name.clone(), f.family.modes(), f.span))
+            .collect();
+        self.settle(
+            &parsed.source,
+            &own,
+            &spec.mode_variants,
+            spec.name_span,
+            (&mut spec.orders, spec.orders_span),
+            &mut spec.reference,
+        )?;
         let mut counts: Vec<Option<usize>> = vec![None];
         let declared = parsed.spec.mode_variants.iter().copied();
         let given = self
@@ -312,19 +386,28 @@ impl Builder {
         };
         let mut out = Vec::new();
         let mut first = true;
-        for (k, stiff) in counts
+        // The body and its variants with their orders, then the reference with the full
+        // model alone (each also stiffened, when declared).
+        let reference = parsed.spec.reference.map(|r| (Some(r.modes), true));
+        for ((k, is_ref), stiff) in counts
             .into_iter()
+            .map(|k| (k, false))
+            .chain(reference)
             .flat_map(|k| stiffness.iter().map(move |&s| (k, s)))
         {
             let t = if first { start } else { Instant::now() };
             first = false;
-            let e = parsed
+            let derived = parsed
                 .clone()
                 .with_modes(k)
                 .with_stiffening(stiff)
                 .integrate()?
-                .derive()?
-                .emit()?;
+                .derive()?;
+            let e = if is_ref {
+                derived.emit_orders(Orders::FULL)?
+            } else {
+                derived.emit()?
+            };
             if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
                 return Err(BuildError::DuplicateModule {
                     module: e.naming.module.clone(),
@@ -332,9 +415,111 @@ impl Builder {
                     second: path.to_path_buf(),
                 });
             }
-            out.push((e, t.elapsed().as_secs_f64()));
+            out.push((e, t.elapsed().as_secs_f64(), is_ref));
         }
         Ok(out)
+    }
+
+    /// Applies the builder's orders and reference for this body to its declaration, refusing
+    /// at the file's item what disagrees with it, and checks the reference against the
+    /// builder's variants (the parser checked it against the file's). `own` are the fields'
+    /// names, counts and spans, `variants` the file's.
+    fn settle(
+        &self,
+        source: &Source,
+        own: &[(String, usize, SrcSpan)],
+        variants: &[usize],
+        name_span: SrcSpan,
+        (orders, orders_span): (&mut Orders, Option<SrcSpan>),
+        reference: &mut Option<Reference>,
+    ) -> Result<(), BuildError> {
+        let stem = module_name(&source.path);
+        let refuse = |span: SrcSpan, message: String| -> BuildError {
+            SourceError::single(&source.path, &source.text, span, message).into()
+        };
+        if let Some(&want) = self.orders.get(&stem) {
+            match orders_span {
+                Some(span) if *orders != want => {
+                    return Err(refuse(
+                        span,
+                        format!(
+                            "the build script asks for `orders: [{}]` for `{stem}` \
+                             (Builder::orders), but this file declares `orders: [{}]`; they \
+                             must agree: give the orders in one place",
+                            want.list(),
+                            orders.list()
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => *orders = want,
+            }
+        }
+        if let Some(&n) = self.references.get(&stem) {
+            match *reference {
+                Some(r) if r.modes != n => {
+                    return Err(refuse(
+                        r.span,
+                        format!(
+                            "the build script asks for a reference with {n} modes for `{stem}` \
+                             (Builder::reference), but this file declares {}; they must agree: \
+                             give the reference in one place",
+                            r.modes
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => {
+                    let total: usize = own.iter().map(|f| f.1).sum();
+                    if let Some((name, k, span)) = own
+                        .iter()
+                        .find(|(_, k, _)| n < *k || n * own.len() <= total)
+                    {
+                        return Err(refuse(
+                            *span,
+                            format!(
+                                "the build script asks for a reference with {n} modes for \
+                                 `{stem}` (Builder::reference), but the field `{name}` has {k} \
+                                 (the body {total} in all); the reference must have more modes \
+                                 than the body and every variant"
+                            ),
+                        ));
+                    }
+                    if let Some(k) = variants.iter().find(|&&k| n <= k) {
+                        return Err(refuse(
+                            name_span,
+                            format!(
+                                "the build script asks for a reference with {n} modes for \
+                                 `{stem}` (Builder::reference), but the file lists variant {k}; \
+                                 the reference must have more modes than every other"
+                            ),
+                        ));
+                    }
+                    *reference = Some(Reference {
+                        modes: n,
+                        span: name_span,
+                    });
+                }
+            }
+        }
+        if let Some(r) = *reference
+            && let Some(k) = self
+                .variants
+                .get(&stem)
+                .into_iter()
+                .flatten()
+                .find(|&&k| r.modes <= k)
+        {
+            return Err(refuse(
+                r.span,
+                format!(
+                    "the reference's {} modes must exceed every other mode count, but the build \
+                     script asks for variant {k} (Builder::variants)",
+                    r.modes
+                ),
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -347,7 +532,7 @@ impl Builder {
         spec: crate::spec::SpatialBodySpec,
         modules: &mut BTreeMap<String, PathBuf>,
         start: Instant,
-    ) -> Result<Vec<(Emitted, f64)>, BuildError> {
+    ) -> Result<Vec<(Emitted, f64, bool)>, BuildError> {
         let mut counts: Vec<Option<usize>> = vec![None];
         let given = self
             .variants
@@ -361,9 +546,16 @@ impl Builder {
             }
         }
         let mut out = Vec::new();
-        for (i, k) in counts.into_iter().enumerate() {
+        let reference = spec.reference.map(|r| (Some(r.modes), true));
+        let all = counts.into_iter().map(|k| (k, false)).chain(reference);
+        for (i, (k, is_ref)) in all.enumerate() {
             let t = if i == 0 { start } else { Instant::now() };
-            let e = crate::pipeline::derive_spatial(source.clone(), spec.clone(), k)?.emit()?;
+            let derived = crate::pipeline::derive_spatial(source.clone(), spec.clone(), k)?;
+            let e = if is_ref {
+                derived.emit_orders(Orders::FULL)?
+            } else {
+                derived.emit()?
+            };
             if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
                 return Err(BuildError::DuplicateModule {
                     module: e.naming.module.clone(),
@@ -371,7 +563,7 @@ impl Builder {
                     second: path.to_path_buf(),
                 });
             }
-            out.push((e, t.elapsed().as_secs_f64()));
+            out.push((e, t.elapsed().as_secs_f64(), is_ref));
         }
         Ok(out)
     }
@@ -379,7 +571,7 @@ impl Builder {
 
 /// The registry file: one module per generated body (including its file, which sits beside the
 /// registry), and `REGISTRY`, every body by registry name in generation order.
-fn registry_source(emitted: &[&Emitted]) -> String {
+fn registry_source(emitted: &[&Emitted], references: &BTreeSet<String>) -> String {
     let mut s = format!(
         "// @generated by quasiflex-codegen {}: the bodies of this build. Do not edit.\n",
         env!("CARGO_PKG_VERSION")
@@ -390,11 +582,20 @@ fn registry_source(emitted: &[&Emitted]) -> String {
             "\n#[doc = \"The body `{}` generated from `{}`{}.\"]\npub mod {} {{\n    include!(\"{}.rs\");\n}}\n",
             n.type_name,
             n.source.replace('\\', "/"),
-            match (n.module.trim_end_matches("_stiff") != n.base, n.stiffened) {
-                (true, true) => " with another mode count and geometric stiffening",
-                (true, false) => " with another mode count",
-                (false, true) => " with geometric stiffening",
-                (false, false) => "",
+            match (
+                references.contains(&n.module),
+                n.module.trim_end_matches("_stiff") != n.base,
+                n.stiffened,
+            ) {
+                (true, _, true) => {
+                    " with more modes, the full model only (the truncation reference), and \
+                     geometric stiffening"
+                }
+                (true, _, false) => " with more modes, the full model only (the truncation reference)",
+                (false, true, true) => " with another mode count and geometric stiffening",
+                (false, true, false) => " with another mode count",
+                (false, false, true) => " with geometric stiffening",
+                (false, false, false) => "",
             },
             n.module,
             n.module

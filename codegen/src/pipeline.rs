@@ -155,9 +155,13 @@ impl Parsed {
             )
             .into());
         }
-        let mut integrals = match self.modes {
-            Some(k) => crate::body::integrate_variant(&self.spec, k, &self.source.text)?,
-            None => crate::body::integrate(&self.spec, &self.source.text)?,
+        let mut integrals = match (self.modes, self.spec.reference) {
+            (Some(k), Some(r)) if r.modes == k => {
+                crate::body::integrate(&self.spec.with_modes(k), &self.source.text)
+                    .map_err(|e| in_reference(e, r))?
+            }
+            (Some(k), _) => crate::body::integrate_variant(&self.spec, k, &self.source.text)?,
+            (None, _) => crate::body::integrate(&self.spec, &self.source.text)?,
         };
         if self.stiffened {
             let at = self.spec.stiffening.unwrap_or(self.spec.name_span);
@@ -267,6 +271,18 @@ impl Derived {
     }
 }
 
+/// An error of the reference's integrals, each message saying so (the spans point at the
+/// body's own declaration).
+fn in_reference(mut e: SourceError, r: crate::spec::Reference) -> SourceError {
+    for d in &mut e.diagnostics {
+        d.message = format!(
+            "in the reference with {} modes (at {}:{}): {}",
+            r.modes, r.span.line, r.span.column, d.message
+        );
+    }
+    e
+}
+
 /// The whole pipeline up to the derived equations, for one body file (or its variant with
 /// `modes` modes).
 pub fn derive(source: Source, modes: Option<usize>) -> Result<Derived, BuildError> {
@@ -312,6 +328,11 @@ pub fn derive_spatial(
         None => spec.clone(),
     };
     let integrals = crate::body::integrate_spatial(&variant, &source.text).map_err(|mut e| {
+        if let (Some(k), Some(r)) = (modes, spec.reference)
+            && r.modes == k
+        {
+            return in_reference(e, r);
+        }
         if let Some(k) = modes {
             for d in &mut e.diagnostics {
                 d.message = format!("in the variant with {k} modes: {}", d.message);

@@ -283,6 +283,11 @@ pub struct BodySpec {
     pub mode_variants_span: Option<SrcSpan>,
     /// `orders: [..];`: the orders generated (all of them when the item is absent).
     pub orders: Orders,
+    /// Where the `orders` item is, when given.
+    pub orders_span: Option<SrcSpan>,
+    /// `reference: modes = 32;`: one more module, `<stem>_n32`, with only the full model (the
+    /// truncation reference of the other mode counts).
+    pub reference: Option<Reference>,
     /// `stiffening: geometric;`: every module is also generated with geometric stiffening
     /// (THEORY 6.1), as `<module>_stiff`. Where the item is, when given.
     pub stiffening: Option<SrcSpan>,
@@ -392,6 +397,9 @@ pub struct SpatialBodySpec {
     pub mode_variants_span: Option<SrcSpan>,
     /// As [`BodySpec::orders`].
     pub orders: Orders,
+    pub orders_span: Option<SrcSpan>,
+    /// As [`BodySpec::reference`]: every field of every appendage gets the count.
+    pub reference: Option<Reference>,
 }
 
 impl SpatialBodySpec {
@@ -416,6 +424,16 @@ impl SpatialBodySpec {
     }
 }
 
+/// `reference: modes = N;`: a mode count larger than the body's own and every variant's (checked
+/// by the parser), generated with the full model only ([`Orders::FULL`]): what the chart and the
+/// planner measure the other mode counts' truncation against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reference {
+    pub modes: usize,
+    /// The item, from `reference` to the number.
+    pub span: SrcSpan,
+}
+
 /// Which orders of the equations a module holds (`orders: [zero, first];` in a `.body`). The
 /// glue implements the runtime's model traits for the orders present; `Body::simulate` of an
 /// absent model is `SimulateError::NotGenerated`, and `Body::generated` tells which exist.
@@ -435,6 +453,26 @@ impl Orders {
         first: true,
         full: true,
     };
+
+    /// The full model alone (a [`Reference`]'s module).
+    pub const FULL: Orders = Orders {
+        zero: false,
+        first: false,
+        full: true,
+    };
+
+    /// `zero, first` as written in an `orders:` item (for messages).
+    pub fn list(&self) -> String {
+        let names: Vec<&str> = [
+            (self.zero, "zero"),
+            (self.first, "first"),
+            (self.full, "full"),
+        ]
+        .into_iter()
+        .filter_map(|(on, n)| on.then_some(n))
+        .collect();
+        names.join(", ")
+    }
 
     /// `zero`, `first`, `full` separated by commas; the first order needs the zero order.
     pub fn parse(list: &str) -> Result<Orders, String> {

@@ -4,7 +4,8 @@
 use quasiflex_codegen::{BuildError, Builder, REGISTRY_FILE};
 use std::path::Path;
 
-/// A shipped body's source without its declared variants (tests declare their own).
+/// A shipped body's source without its declared variants and reference (tests declare their
+/// own).
 fn shipped(name: &str) -> String {
     let text = std::fs::read_to_string(
         Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -13,7 +14,10 @@ fn shipped(name: &str) -> String {
     )
     .unwrap();
     text.lines()
-        .filter(|l| !l.trim_start().starts_with("variants:"))
+        .filter(|l| {
+            let l = l.trim_start();
+            !l.starts_with("variants:") && !l.starts_with("reference:")
+        })
         .map(|l| format!("{l}\n"))
         .collect()
 }
@@ -128,4 +132,88 @@ fn variants_of_a_missing_body_and_duplicate_modules_are_refused() {
         .generate()
         .unwrap_err();
     assert!(err.to_string().contains("module `beam_x`"), "{err}");
+}
+
+/// `Builder::orders` and `Builder::reference`: applied where the file says nothing, refused at
+/// the file's item where it says something else, and the reference checked against the
+/// builder's variants too.
+#[test]
+fn builder_orders_and_reference_agree_with_the_file() {
+    use quasiflex_codegen::spec::Orders;
+    let dir = tempfile::tempdir().unwrap();
+    let src = dir.path().join("bodies");
+    std::fs::create_dir(&src).unwrap();
+    let beam = shipped("planar_beam.body");
+    std::fs::write(src.join("a.body"), &beam).unwrap();
+    let build = |b: Builder| {
+        b.bodies_in(&src)
+            .out_dir(dir.path().join("out"))
+            .cargo_metadata(false)
+            .generate()
+    };
+    let zero_first = Orders::parse("zero, first").unwrap();
+    let done = build(
+        Builder::new()
+            .orders("a", zero_first)
+            .reference("a", 6)
+            .variants("a", &[2]),
+    )
+    .unwrap();
+    let modules: Vec<&str> = done.iter().map(|g| g.module.as_str()).collect();
+    assert_eq!(modules, ["a", "a_n2", "a_n6"]);
+    let read = |m: &str| std::fs::read_to_string(dir.path().join(format!("out/{m}.rs"))).unwrap();
+    for m in ["a", "a_n2"] {
+        assert!(!read(m).contains("pub fn full_mass("), "{m}");
+        assert!(read(m).contains("pub fn first_accel("), "{m}");
+    }
+    // The reference keeps the full model alone, whatever the body's orders.
+    assert!(read("a_n6").contains("pub fn full_mass("));
+    assert!(!read("a_n6").contains("pub fn first_accel("));
+
+    // The file's items against the builder's.
+    let with = |item: &str| beam.replacen("    param L", &format!("    {item}\n    param L"), 1);
+    let line = beam[..beam.find("    param L").unwrap()].lines().count() + 1;
+    for (item, builder, message, col) in [
+        (
+            "orders: [zero, first];",
+            Builder::new().orders("a", Orders::ALL),
+            "asks for `orders: [zero, first, full]` for `a` (Builder::orders), but this file \
+             declares `orders: [zero, first]`",
+            5,
+        ),
+        (
+            "reference: modes = 8;",
+            Builder::new().reference("a", 6),
+            "asks for a reference with 6 modes for `a` (Builder::reference), but this file \
+             declares 8",
+            5,
+        ),
+        (
+            "reference: modes = 8;",
+            Builder::new().variants("a", &[10]),
+            "the reference's 8 modes must exceed every other mode count, but the build script \
+             asks for variant 10",
+            5,
+        ),
+    ] {
+        std::fs::write(src.join("a.body"), with(item)).unwrap();
+        let e = build(builder).unwrap_err().to_string();
+        assert!(e.contains(message), "{item}: {e}");
+        assert!(e.contains(&format!("a.body:{line}:{col}:")), "{item}: {e}");
+    }
+    // The same file agreeing with the builder builds.
+    std::fs::write(src.join("a.body"), with("orders: [zero, first];")).unwrap();
+    build(Builder::new().orders("a", zero_first)).unwrap();
+    // A builder reference with no more modes than the body's field or a listed variant.
+    std::fs::write(src.join("a.body"), with("variants: modes = [16];")).unwrap();
+    for (n, message) in [(4, "but the field `w` has 4"), (12, "lists variant 16")] {
+        let e = build(Builder::new().reference("a", n))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(message), "{n}: {e}");
+        assert!(e.contains("a.body:"), "{n}: {e}");
+    }
+    let e = build(Builder::new().orders("b", Orders::ALL)).unwrap_err();
+    assert!(matches!(e, BuildError::UnknownBody { .. }), "{e}");
+    assert!(e.to_string().contains("`b.body`"), "{e}");
 }

@@ -160,3 +160,215 @@ fn orders_item_selects_the_generated_models() {
         assert!(e.contains("planar_beam.body:5:"), "{item}: {e}");
     }
 }
+
+/// A shipped body's text without its own `reference:` and `variants:` items (tests declare
+/// their own).
+fn bare(name: &str) -> String {
+    let abs = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../bodies/{name}.body"));
+    std::fs::read_to_string(abs)
+        .unwrap()
+        .lines()
+        .filter(|l| {
+            let l = l.trim_start();
+            !l.starts_with("reference:") && !l.starts_with("variants:")
+        })
+        .map(|l| format!("{l}\n"))
+        .collect()
+}
+
+/// `item` inserted as the body's first item (line 5 of the planar bodies, after the doc
+/// comments and `body X {`).
+fn with_item(src: &str, item: &str) -> String {
+    let at = src.find("    motion:").unwrap();
+    format!("{}    {item}\n{}", &src[..at], &src[at..])
+}
+
+/// `reference: modes = N;` generates one more module, `<stem>_n<N>`, with the full model alone
+/// (and its `_stiff` twin for a stiffened body); the body's own module does not change.
+#[test]
+fn reference_item_generates_the_full_model_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let (src, out) = (dir.path().join("bodies"), dir.path().join("out"));
+    std::fs::create_dir(&src).unwrap();
+    let beam = bare("planar_beam");
+    std::fs::write(
+        src.join("beam.body"),
+        with_item(&beam, "reference: modes = 8;"),
+    )
+    .unwrap();
+    std::fs::write(
+        src.join("spin.body"),
+        with_item(&bare("spin_arm"), "reference: modes = 6;"),
+    )
+    .unwrap();
+    let done = quasiflex_codegen::Builder::new()
+        .bodies_in(&src)
+        .out_dir(&out)
+        .cargo_metadata(false)
+        .generate()
+        .unwrap();
+    let modules: Vec<&str> = done.iter().map(|g| g.module.as_str()).collect();
+    assert_eq!(
+        modules,
+        [
+            "beam",
+            "beam_n8",
+            "spin",
+            "spin_stiff",
+            "spin_n6",
+            "spin_n6_stiff"
+        ]
+    );
+    let read = |m: &str| std::fs::read_to_string(out.join(format!("{m}.rs"))).unwrap();
+    for m in ["beam_n8", "spin_n6", "spin_n6_stiff"] {
+        let code = read(m);
+        let squeezed: String = code.chars().filter(|c| !c.is_whitespace()).collect();
+        assert!(code.contains("pub fn full_mass("), "{m}");
+        assert!(code.contains("pub fn full_jacobian_y("), "{m}");
+        for absent in [
+            "pub fn zero_mass(",
+            "pub fn first_accel(",
+            "pub fn perturbation_rates(",
+        ] {
+            assert!(!code.contains(absent), "{m}: {absent}");
+        }
+        for model in ["Rigid", "Perturbation"] {
+            assert!(
+                squeezed.contains(&format!(
+                    "SimulateError::NotGenerated(::quasiflex_runtime::ModelKind::{model}"
+                )),
+                "{m}: {model}"
+            );
+        }
+    }
+    assert!(read("beam_n8").contains("pub const N_MODES: usize = 8;"));
+    assert!(read("spin_n6_stiff").contains("geometric stiffening"));
+    // The body's own module is the one generated without the item, but for the source hash.
+    let (plain, _) = generate_source(&src.join("beam.body"), &beam).unwrap();
+    assert_eq!(
+        read("beam").lines().skip(1).collect::<Vec<_>>(),
+        plain.lines().skip(1).collect::<Vec<_>>()
+    );
+    let registry = std::fs::read_to_string(out.join(quasiflex_codegen::REGISTRY_FILE)).unwrap();
+    assert!(
+        registry.contains("beam.body` with more modes, the full model only (the truncation reference).\"]\npub mod beam_n8 {"),
+        "{registry}"
+    );
+}
+
+/// A reference must hold more modes than the body and every variant; every refusal is at the
+/// item's count, with what it conflicts with.
+#[test]
+fn reference_item_refusals_are_located() {
+    let beam = bare("planar_beam");
+    let listed = with_item(&beam, "variants: modes = [1, 2, 8, 16];");
+    let craft = bare("spacecraft");
+    let table = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../bodies/variants/spacecraft_table.body"),
+    )
+    .unwrap();
+    for (src, item, message, line, col) in [
+        (
+            &beam,
+            "reference: modes = 4;",
+            "are not more than the body's own 4",
+            0,
+            24,
+        ),
+        (
+            &beam,
+            "reference: modes = 2;",
+            "fewer than the field `w`'s 4 (at ",
+            0,
+            24,
+        ),
+        (
+            &listed,
+            "reference: modes = 16;",
+            "not more than variant 16's (at ",
+            0,
+            24,
+        ),
+        (
+            &beam,
+            "reference: modes = 65;",
+            "between 1 and 64, got 65",
+            0,
+            24,
+        ),
+        (
+            &beam,
+            "reference: modes = 0;",
+            "between 1 and 64, got 0",
+            0,
+            24,
+        ),
+        (
+            &beam,
+            "reference: modes = 40;\n    reference: modes = 48;",
+            "duplicate `reference` (first given at ",
+            1,
+            5,
+        ),
+        (
+            &beam,
+            "reference: modes 40;",
+            "expected `=` after `modes`",
+            0,
+            22,
+        ),
+        (
+            &beam,
+            "reference: modes = ;",
+            "expected the reference's mode count",
+            0,
+            24,
+        ),
+        (
+            &beam,
+            "reference: mode = 40;",
+            "unknown kind of reference `mode`",
+            0,
+            16,
+        ),
+        (
+            &craft,
+            "reference: modes = 3;",
+            "fewer than the field `vr`'s 4 (at ",
+            0,
+            24,
+        ),
+        (
+            &craft,
+            "reference: modes = 2;",
+            "fewer than the field `vr`'s 4",
+            0,
+            24,
+        ),
+        (
+            &table,
+            "reference: modes = 8;",
+            "the table field `vr`",
+            0,
+            24,
+        ),
+    ] {
+        let text = with_item(src, item);
+        // The item's line: after the lines before `motion:`.
+        let first = src[..src.find("    motion:").unwrap()].lines().count() + 1;
+        let e = quasiflex_codegen::dsl::parse_declared(Path::new("b.body"), &text)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(message), "{item}: {e}");
+        let at = format!("b.body:{}:{col}:", first + line);
+        assert!(e.contains(&at), "{item}: {at} in {e}");
+    }
+    // Four modes in each of the spacecraft's ten fields (24 coordinates) exceed its own 18,
+    // though its bending fields already have four: accepted.
+    let text = with_item(&craft, "reference: modes = 4;");
+    let declared = quasiflex_codegen::dsl::parse_declared(Path::new("b.body"), &text).unwrap();
+    let quasiflex_codegen::spec::Declared::Spatial(spec) = declared else {
+        panic!("spatial")
+    };
+    assert_eq!(spec.reference.map(|r| r.modes), Some(4));
+}

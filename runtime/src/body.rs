@@ -217,13 +217,28 @@ impl Registry {
         self.get(stem).filter(|b| b.info().base == stem)
     }
 
-    /// Every mode-count variant of the declaration `base` (itself included), by mode count;
-    /// of two with the same count the first generated is kept.
+    /// Every mode-count variant of the declaration `base` (itself included) without geometric
+    /// stiffening, by mode count; of two with the same count the first generated is kept.
+    /// [`Registry::variants_of`] gives a stiffened body's own family.
     pub fn variants(&self, base: &str) -> Vec<&'static dyn Body> {
+        self.family(base, false)
+    }
+
+    /// Every mode-count variant of `body`'s declaration with `body`'s equations (the same
+    /// stiffening: a stiffened and an unstiffened module of one mode count are different
+    /// models), by mode count; of two with the same count the first generated is kept.
+    pub fn variants_of(&self, body: &dyn Body) -> Vec<&'static dyn Body> {
+        self.family(body.info().base, body.info().stiffening)
+    }
+
+    fn family(&self, base: &str, stiffening: bool) -> Vec<&'static dyn Body> {
         let mut out: Vec<&'static dyn Body> = Vec::new();
         for b in self.bodies.iter().copied() {
             let info = b.info();
-            if info.base == base && !out.iter().any(|o| o.info().n_modes == info.n_modes) {
+            if info.base == base
+                && info.stiffening == stiffening
+                && !out.iter().any(|o| o.info().n_modes == info.n_modes)
+            {
                 out.push(b);
             }
         }

@@ -94,10 +94,13 @@ pub struct Row {
 
 pub struct Measured {
     pub tip_err: f64,
-    /// Against the full model with the run's own mode count (integrator and model error only).
+    /// Against the full model with the run's own mode count (integrator and model error only;
+    /// NaN when that full model is not generated).
     pub tip_err_same: f64,
     pub tip_rel: f64,
     pub theta_err: f64,
+    /// The attitude error against the same full model as `tip_err_same`.
+    pub theta_err_same: f64,
     pub wall: f64,
     pub rhs: usize,
     pub steps: usize,
@@ -122,7 +125,7 @@ pub fn measure(
     body: &dyn Body,
     case: Case,
     reference: &Trace,
-    same_modes: &Trace,
+    same_modes: Option<&Trace>,
     tip_scale: f64,
 ) -> Result<Measured, String> {
     let mut trace = Trace::default();
@@ -155,7 +158,8 @@ pub fn measure(
     }
     Ok(Measured {
         tip_err,
-        tip_err_same: max_diff(&trace.tip, &same_modes.tip),
+        tip_err_same: same_modes.map_or(f64::NAN, |s| max_diff(&trace.tip, &s.tip)),
+        theta_err_same: same_modes.map_or(f64::NAN, |s| trace.attitude_error(s)),
         tip_rel: tip_err / tip_scale,
         theta_err,
         wall,

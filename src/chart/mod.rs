@@ -4,10 +4,15 @@
 //! of steps, Dormand–Prince over a ladder of tolerances, exponential RK4 over a ladder of steps,
 //! the split RK4 + trapezoidal and RK4 + generalized-α (ρ∞ = 0.8) schemes of the perturbation
 //! model over a ladder of steps, and the full model's implicit trapezoidal rule and
-//! generalized-α (ρ∞ = 0.8) over a ladder of steps) × mode-count variant of the scene's body,
-//! and measures each run against a reference: the full model with the most modes, exponential
-//! RK4 at h = 1e-4 s. The reference is checked against h = 5e-5 s and against Dormand–Prince at
-//! rtol 1e-12, and both differences are printed. On a spatial body the split schemes' ladder
+//! generalized-α (ρ∞ = 0.8) over a ladder of steps) × mode-count variant of the scene's body
+//! (with the scene's stiffening), and measures each run against a reference: the full model of
+//! the variant with the most modes whose full model is generated ([`reference_variant`]; the
+//! `.body`'s `reference: modes = N;`, generated with the full model alone), exponential RK4 at
+//! h = 1e-4 s. The reference is not charted ([`candidate_variants`]), so every mode count's
+//! truncation error is measured against more modes; a body with a single variant is its own
+//! reference and the summary says that truncation is not measured. The reference is checked
+//! against h = 5e-5 s and against Dormand–Prince at rtol 1e-12, and both differences are
+//! printed. On a spatial body the split schemes' ladder
 //! stops at h = 1e-3 s ([`cases::SPATIAL_SPLIT_STEPS`]: their step costs five times the full
 //! model's trapezoidal one there); every other case runs as on a planar body.
 //!
@@ -19,7 +24,8 @@
 //! of `--repeats` runs, taken round-robin over a variant's cases so that load changes during
 //! the chart do not favour one model, and the right-hand-side count.
 //!
-//! The mode axis (the CSV's `modes`) counts elastic coordinates over all fields. A planar body's
+//! The mode axis (the CSV's `modes`) counts elastic coordinates over all fields; the summary and
+//! the error-against-modes chart name the counts charted and the reference's. A planar body's
 //! variants on the ladder 1, 2, 4, 8, 16 are charted; a spatial body's variants set every
 //! field's count, torsion included (the spacecraft: `spacecraft_n1` 6, `spacecraft_n2` 12, the
 //! declaration's 4 + 4 bending and 1 torsion mode per appendage 18), and all of them are
@@ -28,11 +34,13 @@
 //! A run whose tip error exceeds ten times the largest |tip| (or whose attitude error exceeds
 //! 1 rad) is reported as failed (diverged), with its errors in the reason.
 //!
-//! Writes `work_precision.csv`, `summary.md` (the cheapest run per error band, the perturbation
-//! model against the full one at ten times its own error, and the crossover: from which error
-//! on the perturbation model is the cheaper one), `work_precision.svg/.png` (tip error against
+//! Writes `work_precision.csv`, `summary.md` (the mode counts and the reference; the cheapest
+//! run per error band; at the most modes charted, the perturbation model against the full one
+//! at ten times its own error, both measured against the full model with the same modes, and
+//! the crossover: from which error on the perturbation model is the cheaper one; the truncation
+//! error of each mode count), `work_precision.svg/.png` (tip error against
 //! wall time at the body's own mode count), `work_precision_max_modes.svg/.png` (the same at the
-//! reference's mode count, where integrator error is not hidden by truncation),
+//! most modes charted, where truncation hides least of the integrator error),
 //! `work_precision_attitude[_max_modes].svg/.png` (the attitude error the same ways) and
 //! `error_vs_modes.svg/.png`.
 
@@ -46,7 +54,7 @@ use anyhow::{Context, bail};
 use cases::{CHECK_STEP, DP_CHECK_RTOL, MODE_LADDER, REF_STEP, cases, dopri, exp_rk4, model_name};
 use measure::{Row, max_diff, measure, median, reference_trace, time_case};
 use quasiflex_runtime::{Body, ModelKind, MotionKind, Registry};
-use report::{Labels, Metric, error_vs_modes, summary, work_precision, write_csv};
+use report::{Labels, Metric, Reference, error_vs_modes, summary, work_precision, write_csv};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -62,14 +70,41 @@ pub struct ChartArgs {
     pub repeats: usize,
 }
 
-/// The mode-count variants of `body`'s declaration on the chart's ladder, by mode count. A
-/// spatial body's variants set every field's count, so their coordinate counts (6, 12, 18 for
-/// the spacecraft) are not on the planar ladder: all of them are charted.
-fn variants(registry: &Registry, body: &dyn Body) -> Vec<(usize, &'static dyn Body)> {
-    let spatial = body.info().motion == MotionKind::Spatial;
+/// The truncation reference of `body`'s declaration: of the mode-count variants with `body`'s
+/// equations (its stiffening, [`Registry::variants_of`]), the one with the most modes whose
+/// full model is generated (a `reference: modes = N;` module, where the `.body` declares one),
+/// with its mode count. `None` if no variant has the full model.
+pub(crate) fn reference_variant(
+    registry: &Registry,
+    body: &dyn Body,
+) -> Option<(usize, &'static dyn Body)> {
     registry
-        .variants(body.info().base)
+        .variants_of(body)
         .into_iter()
+        .filter(|b| b.generated(ModelKind::Full))
+        .map(|b| (b.info().n_modes, b))
+        .next_back()
+}
+
+/// The mode-count variants charted (or planned) for `body`, by mode count: every variant with
+/// its equations but the [`reference_variant`], whose truncation error would be zero by
+/// construction; a planar body's only on the ladder 1, 2, 4, 8, 16 (a spatial body's variants
+/// set every field's count, so their coordinate counts, 6, 12, 18 for the spacecraft, are not on
+/// it: all are charted). A body with a single variant is its own reference and its only
+/// candidate: truncation is then not measured.
+pub(crate) fn candidate_variants(
+    registry: &Registry,
+    body: &dyn Body,
+) -> Vec<(usize, &'static dyn Body)> {
+    let spatial = body.info().motion == MotionKind::Spatial;
+    let family = registry.variants_of(body);
+    let reference = match family.len() {
+        1 => None,
+        _ => reference_variant(registry, body).map(|(_, b)| b.info().name),
+    };
+    family
+        .into_iter()
+        .filter(|b| Some(b.info().name) != reference)
         .map(|b| (b.info().n_modes, b))
         .filter(|(n, _)| spatial || MODE_LADDER.contains(n))
         .collect()
@@ -78,13 +113,29 @@ fn variants(registry: &Registry, body: &dyn Body) -> Vec<(usize, &'static dyn Bo
 pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let (mut scene, body, path) = load_scene(registry, &args.scene)?;
-    let vars = variants(registry, body);
+    let vars = candidate_variants(registry, body);
     if vars.is_empty() {
         bail!("{path}: no mode-count variants of `{}`", scene.body);
     }
+    let Some((ref_modes, ref_kind)) = reference_variant(registry, body) else {
+        bail!(
+            "{path}: the chart's reference is a full model, which the `orders:` of every \
+             variant of `{}` leave out",
+            scene.body
+        );
+    };
+    // The most modes charted: where the summary compares the models and the `_max_modes`
+    // charts are drawn (the reference itself, if it is charted).
+    let (top_modes, top_kind) = *vars.last().expect("non-empty");
+    let truncation_measured = vars.iter().all(|(n, _)| *n < ref_modes);
     let own_modes = body.info().n_modes;
     let names: Vec<(usize, &str)> = vars.iter().map(|(n, b)| (*n, b.info().name)).collect();
-    let labels = Labels::new(body.info().motion, &names);
+    let labels = Labels::new(
+        body.info().motion,
+        &names,
+        (ref_modes, ref_kind.info().name),
+    );
+
     let att = labels.attitude;
     // The scene's initial modal state is given for its own body; other variants start
     // undeformed unless it is zero anyway.
@@ -101,14 +152,6 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
 
-    let &(ref_modes, ref_kind) = vars.last().expect("non-empty");
-    if !ref_kind.generated(ModelKind::Full) {
-        bail!(
-            "{path}: the chart's reference is the full model of `{}`, which its `orders:` leave \
-             out",
-            ref_kind.info().name
-        );
-    }
     eprintln!(
         "reference: full model, {} ({ref_modes} {}), exponential RK4 h = {REF_STEP:e} s",
         ref_kind.info().name,
@@ -128,15 +171,19 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         ref_tip_change / tip_scale
     );
 
-    // Same-mode references: the full model of each variant with the reference's integrator.
+    // Same-mode references: the full model of each variant with the reference's integrator
+    // (none for a variant whose `orders:` leave the full model out: its same-mode errors are
+    // not measured).
     let mut same = Vec::new();
     for &(modes, vkind) in &vars {
         if modes == ref_modes {
-            same.push(None);
-        } else {
-            same.push(Some(
+            same.push(Some(None));
+        } else if vkind.generated(ModelKind::Full) {
+            same.push(Some(Some(
                 reference_trace(&scene, &path, vkind, exp_rk4(REF_STEP))?.0,
-            ));
+            )));
+        } else {
+            same.push(None);
         }
     }
 
@@ -145,7 +192,7 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     let mut rows = Vec::new();
     let mut k = 0;
     for (&(modes, vkind), same) in vars.iter().zip(&same) {
-        let same = same.as_ref().unwrap_or(&reference);
+        let same = same.as_ref().map(|s| s.as_ref().unwrap_or(&reference));
         let first_row = rows.len();
         // A body built with only some `orders:` runs only those models.
         for &case in all.iter().filter(|c| vkind.generated(c.model)) {
@@ -236,7 +283,17 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
     );
 
     write_csv(&args.out.join("work_precision.csv"), &rows)?;
-    let summary = summary(&rows, ref_modes, &labels);
+    let summary = summary(
+        &rows,
+        top_modes,
+        &Reference {
+            modes: ref_modes,
+            name: ref_kind.info().name,
+            candidates: vars.iter().map(|(n, _)| *n).collect(),
+            truncation_measured,
+        },
+        &labels,
+    );
     print!("{summary}");
     crate::run::write_atomic(&args.out.join("summary.md"), summary.as_bytes())?;
     let title_scene = args
@@ -250,12 +307,12 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         let chart = |modes, name| work_precision(&rows, modes, name, &title_scene, metric, &labels);
         write_chart(&chart(own_modes, body.info().name), &args.out.join(stem))?;
         write_chart(
-            &chart(ref_modes, ref_kind.info().name),
+            &chart(top_modes, top_kind.info().name),
             &args.out.join(format!("{stem}_max_modes")),
         )?;
     }
     write_chart(
-        &error_vs_modes(&rows, &title_scene, &labels),
+        &error_vs_modes(&rows, &title_scene, ref_modes, &labels),
         &args.out.join("error_vs_modes"),
     )?;
     println!(
@@ -266,4 +323,72 @@ pub fn run(registry: &Registry, args: &ChartArgs) -> anyhow::Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quasiflex_bodies::REGISTRY;
+
+    fn named(v: &[(usize, &'static dyn Body)]) -> Vec<(usize, &'static str)> {
+        v.iter().map(|(n, b)| (*n, b.info().name)).collect()
+    }
+
+    /// The reference is the declared `reference:` module, with more modes than every
+    /// candidate, and the candidates have the scene body's stiffening (the registry holds a
+    /// stiffened and an unstiffened module at each of the spin arm's counts).
+    #[test]
+    fn the_reference_has_more_modes_than_every_candidate() {
+        for (body, reference, candidates) in [
+            (
+                "planar_beam",
+                (32, "planar_beam_n32"),
+                &[
+                    (1, "planar_beam_n1"),
+                    (2, "planar_beam_n2"),
+                    (4, "planar_beam"),
+                    (8, "planar_beam_n8"),
+                    (16, "planar_beam_n16"),
+                ][..],
+            ),
+            (
+                "spin_arm",
+                (16, "spin_arm_n16"),
+                &[(2, "spin_arm_n2"), (4, "spin_arm"), (8, "spin_arm_n8")][..],
+            ),
+            (
+                "spin_arm_stiff",
+                (16, "spin_arm_n16_stiff"),
+                &[
+                    (2, "spin_arm_n2_stiff"),
+                    (4, "spin_arm_stiff"),
+                    (8, "spin_arm_n8_stiff"),
+                ][..],
+            ),
+            // A single variant is its own reference and its only candidate.
+            ("spinner", (4, "spinner"), &[(4, "spinner")][..]),
+        ] {
+            let b = REGISTRY.get(body).unwrap();
+            let r = reference_variant(&REGISTRY, b).unwrap();
+            assert_eq!((r.0, r.1.info().name), reference, "{body}");
+            assert_eq!(named(&candidate_variants(&REGISTRY, b)), candidates, "{body}");
+        }
+        for &b in REGISTRY.bodies() {
+            let (n, r) = reference_variant(&REGISTRY, b).unwrap();
+            let c = candidate_variants(&REGISTRY, b);
+            assert!(r.generated(ModelKind::Full), "{}", b.info().name);
+            if c.len() > 1 {
+                assert!(c.iter().all(|(k, _)| *k < n), "{}", b.info().name);
+            }
+            for (_, v) in c.iter().chain([&(n, r)]) {
+                assert_eq!(
+                    v.info().stiffening,
+                    b.info().stiffening,
+                    "{}: {}",
+                    b.info().name,
+                    v.info().name
+                );
+            }
+        }
+    }
 }

@@ -24,16 +24,20 @@ pub struct Labels {
 }
 
 impl Labels {
-    /// The labels for a body of `motion` whose variants are `(elastic coordinates, registry
-    /// name)`.
-    pub fn new(motion: MotionKind, variants: &[(usize, &str)]) -> Self {
+    /// The labels for a body of `motion` whose charted variants and reference are `(elastic
+    /// coordinates, registry name)`; the mode axis names their counts.
+    pub fn new(motion: MotionKind, variants: &[(usize, &str)], reference: (usize, &str)) -> Self {
         match motion {
             MotionKind::Planar => Labels {
                 attitude: "θ",
                 attitude_what: "θ",
                 modes: "modes",
                 tip: "tip-deflection",
-                mode_axis: "number of modes".into(),
+                mode_axis: format!(
+                    "number of modes ({}; reference: {} modes, full model)",
+                    counts(&variants.iter().map(|v| v.0).collect::<Vec<_>>()),
+                    reference.0
+                ),
             },
             MotionKind::Spatial => Labels {
                 attitude: "attitude",
@@ -43,12 +47,14 @@ impl Labels {
                 // A variant sets every field's count (torsion too), so its coordinate count is
                 // not a multiple of the declaration's: name each.
                 mode_axis: format!(
-                    "elastic coordinates ({})",
+                    "elastic coordinates ({}; reference: {}: {}, full model)",
                     variants
                         .iter()
                         .map(|(n, name)| format!("{name}: {n}"))
                         .collect::<Vec<_>>()
-                        .join(", ")
+                        .join(", "),
+                    reference.1,
+                    reference.0
                 ),
             },
         }
@@ -68,6 +74,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
         "tip_error_rel",
         "tip_error_same_modes_m",
         "attitude_error_rad",
+        "attitude_error_same_modes_rad",
         "wall_s",
         "rhs_evals",
         "steps",
@@ -88,6 +95,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
                 format!("{:.6e}", m.tip_rel),
                 format!("{:.6e}", m.tip_err_same),
                 format!("{:.6e}", m.theta_err),
+                format!("{:.6e}", m.theta_err_same),
                 format!("{:.6e}", m.wall),
                 m.rhs.to_string(),
                 m.steps.to_string(),
@@ -95,7 +103,7 @@ pub fn write_csv(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
                 String::new(),
             ],
             Err(e) => {
-                let mut v = vec![String::new(); 7];
+                let mut v = vec![String::new(); 8];
                 v.push("failed".into());
                 v.push(e.clone());
                 v
@@ -141,13 +149,49 @@ fn wall_ratio(a: Option<(&Row, &Measured)>, b: Option<(&Row, &Measured)>) -> Str
     }
 }
 
+/// What the runs were measured against.
+pub struct Reference {
+    /// Its mode count (elastic coordinates) and registry name.
+    pub modes: usize,
+    pub name: &'static str,
+    /// The mode counts charted.
+    pub candidates: Vec<usize>,
+    /// Whether every candidate has fewer modes than the reference (with a single variant the
+    /// reference is its own candidate, and truncation is not measured).
+    pub truncation_measured: bool,
+}
+
+/// A list of counts: `1, 2, 4, 8, 16`.
+fn counts(n: &[usize]) -> String {
+    n.iter()
+        .map(usize::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// Markdown: which run is cheapest at each tip-error band, and the perturbation model against
-/// the full one at ten times the perturbation model's own error (issue 5's comparison).
-pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
+/// the full one at ten times the perturbation model's own error (issue 5's comparison), at
+/// `top_modes`, the most modes charted.
+pub fn summary(rows: &[Row], top_modes: usize, reference: &Reference, labels: &Labels) -> String {
     let mut out = String::new();
     let name = |x: Option<(&Row, &Measured)>| {
         x.map_or("none".to_string(), |(r, m)| describe(r, m, labels.modes))
     };
+    let _ = writeln!(
+        out,
+        "\n{} {}; reference: {} {}, full model (`{}`, exponential RK4 h = 1e-4 s){}",
+        labels.modes,
+        counts(&reference.candidates),
+        reference.modes,
+        labels.modes,
+        reference.name,
+        if reference.truncation_measured {
+            ""
+        } else {
+            ". The body has a single variant: the reference is its own full model, so the \
+             truncation of the mode count is not measured"
+        }
+    );
     let _ = writeln!(
         out,
         "\n| tip error ≤ (relative) | cheapest run | cheapest perturbation-model run | \
@@ -168,19 +212,19 @@ pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
             name(full)
         );
     }
-    // The perturbation model's own error: its smallest difference from the full model at the
-    // reference's mode count (a bound: integrator error is in it too).
+    // The perturbation model's own error: its smallest difference from the full model with
+    // the same modes, at the most modes charted (a bound: integrator error is in it too).
     let _ = writeln!(
         out,
-        "\n| at {ref_modes} {} | perturbation's own error | level (×10) | cheapest perturbation run | \
+        "\n| at {top_modes} {} | perturbation's own error | level (×10) | cheapest perturbation run | \
          cheapest full run | full / perturbation wall |\n|---|---|---|---|---|---|",
         labels.modes
     );
-    let at_ref = |r: &Row, model: ModelKind| r.modes == ref_modes && r.case.model == model;
+    let at_ref = |r: &Row, model: ModelKind| r.modes == top_modes && r.case.model == model;
     let attitude = format!("{} (rad)", labels.attitude_what);
     let metrics = [
         ("tip (m)", (|m: &Measured| m.tip_err_same) as ErrorOf),
-        (attitude.as_str(), |m: &Measured| m.theta_err),
+        (attitude.as_str(), |m: &Measured| m.theta_err_same),
     ];
     for &(what, err) in &metrics {
         let own = rows
@@ -202,8 +246,35 @@ pub fn summary(rows: &[Row], ref_modes: usize, labels: &Labels) -> String {
             name(full)
         );
     }
-    crossover(&mut out, rows, ref_modes, labels, &metrics);
+    crossover(&mut out, rows, top_modes, labels, &metrics);
+    truncation(&mut out, rows, reference, labels);
     out
+}
+
+/// The truncation error of each mode count: the full model's (Dormand–Prince at the tightest
+/// tolerance charted) error against the reference, tip relative and attitude.
+fn truncation(out: &mut String, rows: &[Row], reference: &Reference, labels: &Labels) {
+    let tight = *DP_RTOLS.last().expect("non-empty");
+    let _ = writeln!(
+        out,
+        "\n| {} | full model's tip error (relative) against {} {} | {} error (rad) |\n|---|---|---|",
+        labels.modes, reference.modes, labels.modes, labels.attitude_what
+    );
+    for &n in &reference.candidates {
+        let m = rows
+            .iter()
+            .find(|r| {
+                r.modes == n
+                    && r.case.model == ModelKind::Full
+                    && r.case.integrator == "dopri5"
+                    && r.case.setting == tight
+            })
+            .and_then(|r| r.result.as_ref().ok());
+        let _ = match m {
+            Some(m) => writeln!(out, "| {n} | {:.2e} | {:.2e} |", m.tip_rel, m.theta_err),
+            None => writeln!(out, "| {n} | — | — |"),
+        };
+    }
 }
 
 /// A row's error as one table column measures it.
@@ -332,7 +403,7 @@ pub fn work_precision(
     }
 }
 
-pub fn error_vs_modes(rows: &[Row], scene: &str, labels: &Labels) -> Chart {
+pub fn error_vs_modes(rows: &[Row], scene: &str, ref_modes: usize, labels: &Labels) -> Chart {
     let tight = *DP_RTOLS.last().expect("non-empty");
     let mut series = Vec::new();
     for model in [ModelKind::Rigid, ModelKind::Perturbation, ModelKind::Full] {
@@ -360,7 +431,8 @@ pub fn error_vs_modes(rows: &[Row], scene: &str, labels: &Labels) -> Chart {
     let mut title = String::new();
     let _ = write!(
         title,
-        "Error vs. mode count, {scene}, Dormand–Prince rtol {tight:.0e}"
+        "Error vs. mode count, {scene}, Dormand–Prince rtol {tight:.0e}, against {ref_modes} {}",
+        labels.modes
     );
     Chart {
         title,

@@ -768,6 +768,124 @@ pub(super) fn parse_variants(
     Ok(())
 }
 
+/// `reference: modes = N;`. The count's range is checked here; that it exceeds the fields' own
+/// counts and the variants' is checked in `finish` (they may come later).
+pub(super) fn parse_reference(
+    input: ParseStream,
+    cx: &mut Cx,
+    key_span: SrcSpan,
+) -> syn::Result<()> {
+    const EXAMPLE: &str = "as in `reference: modes = 32;`";
+    expect_punct(
+        input,
+        ':',
+        &format!("expected `:` after `reference`, {EXAMPLE}"),
+    )?;
+    let key = expect_ident(input, &format!("expected `modes = N`, {EXAMPLE}"))?;
+    if key != "modes" {
+        return Err(err(
+            key.span(),
+            format!(
+                "unknown kind of reference `{key}`{}; expected `modes = N`, {EXAMPLE}",
+                did_you_mean(&key.to_string(), ["modes"].into_iter())
+            ),
+        ));
+    }
+    expect_punct(
+        input,
+        '=',
+        &format!("expected `=` after `modes`, {EXAMPLE}"),
+    )?;
+    let (n, span) = int_literal(
+        input,
+        &format!("expected the reference's mode count (an integer), {EXAMPLE}"),
+    )?;
+    let span = cx.sp(span);
+    expect_semi(input, "the reference")?;
+    if !(1..=MAX_MODES as i64).contains(&n) {
+        cx.error(
+            span,
+            format!("the reference's mode count must be between 1 and {MAX_MODES}, got {n}"),
+        );
+        return Ok(());
+    }
+    let item = join(key_span, span);
+    match &cx.d.reference {
+        Some((_, first, _)) => {
+            let first = *first;
+            cx.duplicate("`reference`", key_span, first)
+        }
+        None => cx.d.reference = Some((n as usize, item, span)),
+    }
+    Ok(())
+}
+
+/// The [`crate::spec::Reference`] of a finished body, refused (at its count) unless it holds
+/// more modes than the body and every variant: at least every field's own count, more
+/// coordinates in all than the body's own (with one field: more modes), more than every
+/// variant's count. `fields` are `(name, count, span)`, `None` for a `table` field without a
+/// count.
+pub(super) fn finish_reference(
+    reference: Option<(usize, SrcSpan, SrcSpan)>,
+    fields: &[(&str, Option<usize>, SrcSpan)],
+    variants: &[(usize, SrcSpan)],
+    out: &mut Vec<crate::error::Diagnostic>,
+) -> Option<crate::spec::Reference> {
+    let (n, item, at) = reference?;
+    let mut bad: Vec<String> = Vec::new();
+    let mut refuse = |message: String| bad.push(message);
+    for &(name, count, span) in fields {
+        match count {
+            None => refuse(format!(
+                "the reference needs every field's mode count, and the table field `{name}` \
+                 (at {}) takes the table's: give it as `table(modes = k)`",
+                pos(span)
+            )),
+            Some(k) if n < k => refuse(format!(
+                "the reference's {n} modes are fewer than the field `{name}`'s {k} (at {}); the \
+                 reference must have more modes than the body and every variant",
+                pos(span)
+            )),
+            Some(_) => {}
+        }
+    }
+    let own: usize = fields.iter().filter_map(|f| f.1).sum();
+    if fields.iter().all(|f| f.1.is_some_and(|k| k <= n)) && n * fields.len() <= own {
+        refuse(if fields.len() == 1 {
+            format!(
+                "the reference's {n} modes are not more than the body's own {own}; the reference \
+                 must have more modes than the body and every variant"
+            )
+        } else {
+            format!(
+                "the reference's {n} modes in each of the {} fields make {} coordinates, not \
+                 more than the body's own {own}; the reference must have more modes than the \
+                 body and every variant",
+                fields.len(),
+                n * fields.len()
+            )
+        });
+    }
+    for &(k, span) in variants {
+        if n <= k {
+            refuse(format!(
+                "the reference's {n} modes are not more than variant {k}'s (at {}); the \
+                 reference must have more modes than the body and every variant",
+                pos(span)
+            ));
+        }
+    }
+    let ok = bad.is_empty();
+    out.extend(
+        bad.into_iter()
+            .map(|message| crate::error::Diagnostic { span: at, message }),
+    );
+    ok.then_some(crate::spec::Reference {
+        modes: n,
+        span: item,
+    })
+}
+
 /// `orders: [zero, first];`: only these orders are generated (the first order is taken about
 /// the zero-order motion, so it needs `zero`). Every unknown name is reported at itself.
 pub(super) fn parse_orders(input: ParseStream, cx: &mut Cx, key_span: SrcSpan) -> syn::Result<()> {

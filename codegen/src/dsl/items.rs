@@ -3,7 +3,8 @@
 //! are in `attach.rs`.
 
 use super::attach::{
-    parse_field, parse_hub_args, parse_load, parse_orders, parse_point_mass, parse_variants,
+    parse_field, parse_hub_args, parse_load, parse_orders, parse_point_mass, parse_reference,
+    parse_variants,
 };
 use super::expr::parse_expr;
 use super::lex::{Locator, join};
@@ -240,6 +241,7 @@ pub(super) fn parse_item(input: ParseStream, cx: &mut Cx) -> syn::Result<()> {
         "load" => parse_load(input, cx)?,
         "mass" => parse_point_mass(input, cx)?,
         "variants" => parse_variants(input, cx, key_span)?,
+        "reference" => parse_reference(input, cx, key_span)?,
         "orders" => parse_orders(input, cx, key_span)?,
         "stiffening" => {
             expect_punct(input, ':', "expected `:` after `stiffening`")?;

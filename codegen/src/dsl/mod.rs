@@ -20,6 +20,7 @@
 //!          | "load" IDENT ":" "force" "(" DIR ")" "at" IDENT "=" expr ";"
 //!          | "mass" IDENT ":" "point" "(" "mass" "=" expr ")" "at" IDENT "=" expr ";"
 //!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//!          | "reference" ":" "modes" "=" INT ";"
 //!          | "orders" ":" "[" ORDER ("," ORDER)* ","? "]" ";"     ORDER = zero | first | full
 //!          | "stiffening" ":" "geometric" ";"
 //! hubarg  := ("mass" | "inertia") "=" expr
@@ -48,6 +49,7 @@
 //!          | "load" IDENT ":" "force" "(" SDIR ")" "at" IDENT "(" IDENT "=" expr ")" ";"
 //!          | "load" IDENT ":" "gravity" "(" ("inertial_x" | "inertial_y" | "inertial_z") ")" ";"
 //!          | "variants" ":" "modes" "=" "[" INT ("," INT)* ","? "]" ";"
+//!          | "reference" ":" "modes" "=" INT ";"
 //!          | "orders" ":" "[" ORDER ("," ORDER)* ","? "]" ";"     ORDER = zero | first | full
 //! shubarg := "mass" "=" expr | "center" "=" vec3 | "inertia" "=" "[" vec3 "," vec3 "," vec3 "]"
 //! appitem := "root" "=" vec3 ";"
@@ -97,10 +99,15 @@
 //! the hub's sits at the origin and is fine. `variants: modes = [1, 2, 8];` asks the build for
 //! the same body with each of these mode counts in every field, besides the body itself:
 //! each in 1..=[`MAX_MODES`] and listed once; one equal to the body's own count is the body
-//! itself, which the builder does not generate twice. `stiffening: geometric;` asks for every
-//! module also with the geometric stiffening of THEORY 6.1 (module `<name>_stiff`): the
-//! quadratic foreshortening of the line, so that the axial pre-stress of the rigid motion
-//! stiffens bending in the full and the first-order equations.
+//! itself, which the builder does not generate twice. `reference: modes = 32;` asks for one more
+//! module, `<stem>_n32`, with the full model only: the reference the chart and the planner
+//! measure truncation against, so it must hold more modes than the body and every variant: at
+//! least every field's own count, more coordinates than the body's own, more than every
+//! variant's count (a spatial body's `table` fields must then give their count).
+//! `stiffening: geometric;` asks for every module (the reference too) also with the geometric
+//! stiffening of THEORY 6.1 (module `<name>_stiff`): the quadratic foreshortening of the line,
+//! so that the axial pre-stress of the rigid motion stiffens bending in the full and the
+//! first-order equations.
 //!
 //! Physical sense (positive lengths and masses, stations on the line, a positive definite
 //! stiffness, a symmetric positive inertia tensor) is checked by the integrals, which evaluate
@@ -153,6 +160,7 @@ const ITEM_KEYS: &[&str] = &[
     "load",
     "mass",
     "variants",
+    "reference",
     "orders",
     "stiffening",
 ];
@@ -166,6 +174,7 @@ const SPATIAL_KEYS: &[&str] = &[
     "appendage",
     "load",
     "variants",
+    "reference",
     "orders",
 ];
 
@@ -182,6 +191,7 @@ const TOP_KEYS: &[&str] = &[
     "load",
     "mass",
     "variants",
+    "reference",
     "orders",
     "stiffening",
     "appendage",

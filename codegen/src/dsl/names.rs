@@ -420,10 +420,19 @@ fn finish_planar(
     }
     // A variant with the body's own mode count is the body itself; the builder skips it (a
     // test or a script that sets the field's count to one of its variants stays valid).
+    let own: Vec<(&str, Option<usize>, SrcSpan)> = fields
+        .iter()
+        .map(|f| (f.name.as_str(), Some(f.family.modes()), f.span))
+        .collect();
+    let listed = d.variants.as_ref().map_or(&[][..], |(v, _)| v.as_slice());
+    let reference = super::attach::finish_reference(d.reference, &own, listed, out);
     let (mode_variants, mode_variants_span) = match d.variants.take() {
         Some((counts, span)) => (counts.into_iter().map(|(k, _)| k).collect(), Some(span)),
         None => (Vec::new(), None),
     };
+    if d.reference.is_some() && reference.is_none() {
+        return None;
+    }
 
     Some(BodySpec {
         name,
@@ -455,6 +464,8 @@ fn finish_planar(
         mode_variants,
         mode_variants_span,
         orders: d.orders.map_or(crate::spec::Orders::ALL, |(o, _)| o),
+        orders_span: d.orders.map(|(_, s)| s),
+        reference,
         stiffening: d.stiffening,
     })
 }

@@ -251,11 +251,28 @@ pub(super) fn finish_spatial(
             }
         }
     }
+    let own: Vec<(&str, Option<usize>, SrcSpan)> = appendages
+        .iter()
+        .flat_map(|a: &Appendage| &a.fields)
+        .map(|f| {
+            let k = match f.family {
+                Family::Table { modes } => modes,
+                other => Some(other.modes()),
+            };
+            (f.name.as_str(), k, f.span)
+        })
+        .collect();
+    let listed = d.variants.as_ref().map_or(&[][..], |(v, _)| v.as_slice());
+    let reference = super::attach::finish_reference(d.reference, &own, listed, out);
     let (mode_variants, mode_variants_span) = match d.variants.take() {
         Some((counts, span)) => (counts.into_iter().map(|(k, _)| k).collect(), Some(span)),
         None => (Vec::new(), None),
     };
-    if !complete || appendages.is_empty() || planar_origin {
+    if !complete
+        || appendages.is_empty()
+        || planar_origin
+        || d.reference.is_some() != reference.is_some()
+    {
         return None;
     }
     if d.hub.is_some() && hub.is_none() {
@@ -273,6 +290,8 @@ pub(super) fn finish_spatial(
         mode_variants,
         mode_variants_span,
         orders: d.orders.map_or(crate::spec::Orders::ALL, |(o, _)| o),
+        orders_span: d.orders.map(|(_, s)| s),
+        reference,
     })
 }
 

@@ -99,6 +99,8 @@ pub(super) struct Draft {
     pub(super) variants: Option<(Vec<(usize, SrcSpan)>, SrcSpan)>,
     /// `stiffening: geometric;`: where it is.
     pub(super) stiffening: Option<SrcSpan>,
+    /// `reference: modes = N;`: the count, the item's span and the number's.
+    pub(super) reference: Option<(usize, SrcSpan, SrcSpan)>,
     /// `orders: [..];` and the item's span.
     pub(super) orders: Option<(crate::spec::Orders, SrcSpan)>,
     /// Appendages (spatial bodies), in declaration order.

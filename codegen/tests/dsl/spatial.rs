@@ -322,7 +322,7 @@ fn spatial_lists_in_messages() {
     let e = errors(&CRAFT.replacen("    param L", "    lnie s in 0.0 .. 1.0;\n    param L", 1));
     assert!(
         e[0].2.ends_with(
-            "expected one of `motion`, `origin`, `param`, `hub`, `appendage`, `load`, `variants`, `orders`"
+            "expected one of `motion`, `origin`, `param`, `hub`, `appendage`, `load`, `variants`, `reference`, `orders`"
         ),
         "{e:?}"
     );

@@ -82,6 +82,8 @@ fn beam(len: f64, rho_a: f64, ei: f64, family: Family, origin: Origin) -> BodySp
         mode_variants: vec![],
         mode_variants_span: None,
         orders: crate::spec::Orders::ALL,
+        orders_span: None,
+        reference: None,
         stiffening: None,
     }
 }
