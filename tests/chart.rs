@@ -123,7 +123,9 @@ fn chart_writes_csv_and_charts() {
             assert!(!r[col("reason")].is_empty());
         }
     }
-    // At the reference's mode count, the full model's error falls with the tolerance.
+    // At the most modes charted, the full model's error against the full model with the same
+    // modes falls with the tolerance (against the 32-mode reference, truncation would hide it).
+    let same = col("tip_error_same_modes_m");
     let n_max = rows
         .iter()
         .map(|r| r[modes].parse::<usize>().unwrap())
@@ -137,7 +139,7 @@ fn chart_writes_csv_and_charts() {
                     && &r[status] == "ok"
                     && r[modes].parse::<usize>().unwrap() == n_max
             })
-            .map(|r| (r[setting].parse().unwrap(), r[tip].parse().unwrap()))
+            .map(|r| (r[setting].parse().unwrap(), r[same].parse().unwrap()))
             .collect()
     };
     // Exponential RK4 runs at every step of its ladder (the stiff modes are in its linear

@@ -87,7 +87,12 @@ fn registry_names_exactly_the_body_files_and_their_variants() {
 #[test]
 fn references_are_full_only() {
     use quasiflex_runtime::ModelKind;
-    let references = ["planar_beam_n32", "spin_arm_n16", "spin_arm_n16_stiff"];
+    let references = [
+        "planar_beam_n32",
+        "spin_arm_n16",
+        "spin_arm_n16_stiff",
+        "spacecraft_n4",
+    ];
     for b in REGISTRY.bodies() {
         let name = b.info().name;
         let reference = references.contains(&name);
