@@ -126,5 +126,8 @@ fn variants_of_keep_the_stiffening() {
         .iter()
         .map(|b| b.info().name)
         .collect();
-    assert_eq!(plain, ["spin_arm_n2", "spin_arm", "spin_arm_n8", "spin_arm_n16"]);
+    assert_eq!(
+        plain,
+        ["spin_arm_n2", "spin_arm", "spin_arm_n8", "spin_arm_n16"]
+    );
 }

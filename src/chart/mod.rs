@@ -371,7 +371,11 @@ mod tests {
             let b = REGISTRY.get(body).unwrap();
             let r = reference_variant(&REGISTRY, b).unwrap();
             assert_eq!((r.0, r.1.info().name), reference, "{body}");
-            assert_eq!(named(&candidate_variants(&REGISTRY, b)), candidates, "{body}");
+            assert_eq!(
+                named(&candidate_variants(&REGISTRY, b)),
+                candidates,
+                "{body}"
+            );
         }
         for &b in REGISTRY.bodies() {
             let (n, r) = reference_variant(&REGISTRY, b).unwrap();

@@ -98,7 +98,10 @@ fn zero_first_module_runs_bit_for_bit_like_the_full_one() {
         let last = &a.0.last().unwrap().1;
         assert!(last[2].abs() > 1e-3, "{model:?}: θ = {}", last[2]);
         if model == ModelKind::Perturbation {
-            assert!(last[3..].iter().any(|q| q.abs() > 1e-9), "{model:?}: {last:?}");
+            assert!(
+                last[3..].iter().any(|q| q.abs() > 1e-9),
+                "{model:?}: {last:?}"
+            );
         }
     }
 }
