@@ -67,6 +67,11 @@ fn chart_writes_csv_and_charts() {
     // each model, and the comparison rows end in a finite positive wall-time ratio.
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(stdout.contains(&summary), "summary.md is what was printed");
+    assert!(
+        summary
+            .contains("modes 1, 2, 4, 8, 16; reference: 32 modes, full model (`planar_beam_n32`"),
+        "{summary}"
+    );
     let band_rows: Vec<&str> = summary.lines().filter(|l| l.starts_with("| 1e-")).collect();
     assert_eq!(band_rows.len(), 7, "{summary}");
     assert!(band_rows[0].contains("perturbation + ") && band_rows[0].contains("full + "));
@@ -421,4 +426,50 @@ fn the_full_only_reference_refuses_the_other_models() {
         );
     }
     assert!(body.generated(ModelKind::Full));
+}
+
+/// A body with a single variant is its own reference (today's behaviour), and the summary says
+/// that truncation is not measured.
+#[test]
+fn a_single_variant_chart_says_truncation_is_not_measured() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("arm.toml");
+    std::fs::write(
+        &scene,
+        r#"
+body = "arm_planar"
+duration = 0.1
+output_interval = 0.01
+model = "perturbation"
+
+[integrator]
+method = "dopri5"
+rtol = 1e-9
+atol = 1e-12
+
+[initial]
+theta = 0.0
+omega = 0.0
+
+[loads.motor]
+kind = "constant"
+value = 0.2
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("chart");
+    quasiflex(&[
+        "chart",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--repeats",
+        "1",
+    ]);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("modes 4; reference: 4 modes, full model (`arm_planar`")
+            && summary.contains("the truncation of the mode count is not measured"),
+        "{summary}"
+    );
 }

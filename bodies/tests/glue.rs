@@ -18,7 +18,8 @@ fn registry_round_trips_and_variants_are_ordered() {
         .iter()
         .map(|b| b.info().n_modes)
         .collect();
-    assert_eq!(modes, [1, 2, 4, 8, 16]);
+    // The variants, then the reference (`reference: modes = 32;`, the full model alone).
+    assert_eq!(modes, [1, 2, 4, 8, 16, 32]);
 }
 
 #[test]
