@@ -67,6 +67,11 @@ fn chart_writes_csv_and_charts() {
     // each model, and the comparison rows end in a finite positive wall-time ratio.
     let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(stdout.contains(&summary), "summary.md is what was printed");
+    assert!(
+        summary
+            .contains("modes 1, 2, 4, 8, 16; reference: 32 modes, full model (`planar_beam_n32`"),
+        "{summary}"
+    );
     let band_rows: Vec<&str> = summary.lines().filter(|l| l.starts_with("| 1e-")).collect();
     assert_eq!(band_rows.len(), 7, "{summary}");
     assert!(band_rows[0].contains("perturbation + ") && band_rows[0].contains("full + "));
@@ -123,7 +128,9 @@ fn chart_writes_csv_and_charts() {
             assert!(!r[col("reason")].is_empty());
         }
     }
-    // At the reference's mode count, the full model's error falls with the tolerance.
+    // At the most modes charted, the full model's error against the full model with the same
+    // modes falls with the tolerance (against the 32-mode reference, truncation would hide it).
+    let same = col("tip_error_same_modes_m");
     let n_max = rows
         .iter()
         .map(|r| r[modes].parse::<usize>().unwrap())
@@ -137,7 +144,7 @@ fn chart_writes_csv_and_charts() {
                     && &r[status] == "ok"
                     && r[modes].parse::<usize>().unwrap() == n_max
             })
-            .map(|r| (r[setting].parse().unwrap(), r[tip].parse().unwrap()))
+            .map(|r| (r[setting].parse().unwrap(), r[same].parse().unwrap()))
             .collect()
     };
     // Exponential RK4 runs at every step of its ladder (the stiff modes are in its linear
@@ -340,5 +347,129 @@ fn spatial_chart_measures_rotation_angles_and_writes_every_row() {
     assert!(
         (charted - expected).abs() <= 1e-5 * expected,
         "chart {charted} vs {expected}"
+    );
+}
+
+/// The tip deflection at every output time of a `quasiflex run` CSV.
+fn tips(csv_path: &Path) -> Vec<f64> {
+    let mut rdr = csv::Reader::from_path(csv_path).unwrap();
+    let h = rdr.headers().unwrap().clone();
+    let col = h.iter().position(|c| c == "tip_deflection").unwrap();
+    rdr.records()
+        .map(|r| r.unwrap()[col].parse().unwrap())
+        .collect()
+}
+
+/// Truncation against the 32-mode reference (`reference: modes = 32;`, the full model alone):
+/// the full model with 16 modes is not the reference, so its tip error is not zero, and it is
+/// smaller than the 8-mode model's. Each run with the chart's reference integrator
+/// (exponential RK4, h = 1e-4 s), whose own error is far below these.
+#[test]
+fn sixteen_modes_are_measured_against_thirty_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |body: &str| {
+        let text = SCENE
+            .replace("body = \"planar_beam\"", &format!("body = \"{body}\""))
+            .replace("model = \"perturbation\"", "model = \"full\"")
+            .replace(
+                "method = \"dopri5\"\nrtol = 1e-9\natol = 1e-12",
+                "method = \"exp_rk4\"\nstep = 1e-4",
+            );
+        let s = dir.path().join(format!("{body}.toml"));
+        std::fs::write(&s, text).unwrap();
+        let csv = dir.path().join(format!("{body}.csv"));
+        quasiflex(&["run", s.to_str().unwrap(), "--out", csv.to_str().unwrap()]);
+        tips(&csv)
+    };
+    let reference = run("planar_beam_n32");
+    let scale = reference.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+    let error = |body: &str| {
+        let t = run(body);
+        assert_eq!(t.len(), reference.len());
+        t.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+    };
+    let (e8, e16) = (error("planar_beam_n8"), error("planar_beam_n16"));
+    eprintln!(
+        "tip truncation against 32 modes: 8 modes {e8:.3e} m ({:.3e}), 16 modes {e16:.3e} m ({:.3e}); max|tip| {scale:.3e} m",
+        e8 / scale,
+        e16 / scale
+    );
+    assert!(scale > 1e-6, "{scale}");
+    assert!(e16 > 0.0 && e16 < e8, "{e16} vs {e8}");
+}
+
+/// The reference module has the full model alone: the perturbation and rigid models of
+/// `planar_beam_n32` are `SimulateError::NotGenerated`, typed, before any step.
+#[test]
+fn the_full_only_reference_refuses_the_other_models() {
+    use quasiflex_runtime::{ModelKind, Scene, Scheme, SimulateError};
+    let body = quasiflex_bodies::REGISTRY.get("planar_beam_n32").unwrap();
+    let scene = Scene::from_toml_str(SCENE, "slew1.toml").unwrap();
+    for model in [ModelKind::Perturbation, ModelKind::Rigid] {
+        let mut rec = quasiflex::record::Recorder::default();
+        let e = quasiflex::run::simulate(
+            &scene,
+            "slew1.toml",
+            body,
+            model,
+            Scheme::Spec(scene.integrator),
+            &mut rec,
+        )
+        .unwrap_err();
+        let typed = e.downcast_ref::<SimulateError>();
+        assert!(
+            matches!(typed, Some(SimulateError::NotGenerated(m)) if *m == model),
+            "{model:?}: {e:#}"
+        );
+    }
+    assert!(body.generated(ModelKind::Full));
+}
+
+/// A body with a single variant is its own reference (today's behaviour), and the summary says
+/// that truncation is not measured.
+#[test]
+fn a_single_variant_chart_says_truncation_is_not_measured() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("arm.toml");
+    std::fs::write(
+        &scene,
+        r#"
+body = "arm_planar"
+duration = 0.1
+output_interval = 0.01
+model = "perturbation"
+
+[integrator]
+method = "dopri5"
+rtol = 1e-9
+atol = 1e-12
+
+[initial]
+theta = 0.0
+omega = 0.0
+
+[loads.motor]
+kind = "constant"
+value = 0.2
+"#,
+    )
+    .unwrap();
+    let out = dir.path().join("chart");
+    quasiflex(&[
+        "chart",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--repeats",
+        "1",
+    ]);
+    let summary = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        summary.contains("modes 4; reference: 4 modes, full model (`arm_planar`")
+            && summary.contains("the truncation of the mode count is not measured"),
+        "{summary}"
     );
 }

@@ -257,33 +257,19 @@ type Variant = (usize, &'static dyn Body);
 /// The mode-count variants a plan may choose from and the reference it is measured against:
 /// the chart's.
 fn family(registry: &Registry, body: &dyn Body) -> (Vec<Variant>, Option<Variant>) {
-    // Until the chart separates them: the largest variant is the reference and not a candidate.
-    let all = family_of(registry, body);
-    let reference = all
-        .iter()
-        .rev()
-        .find(|(_, b)| b.generated(ModelKind::Full))
-        .copied();
-    let candidates = all
-        .iter()
-        .filter(|(n, _)| Some(*n) != reference.map(|r| r.0) || all.len() == 1)
-        .copied()
-        .collect();
-    (candidates, reference)
+    (
+        crate::chart::candidate_variants(registry, body),
+        crate::chart::reference_variant(registry, body),
+    )
 }
 
 /// Every mode-count variant of `body`'s declaration with its stiffening, by mode count.
 fn family_of(registry: &Registry, body: &dyn Body) -> Vec<Variant> {
-    let info = body.info();
-    let mut all: Vec<Variant> = registry
-        .bodies()
-        .iter()
-        .filter(|b| b.info().base == info.base && b.info().stiffening == info.stiffening)
-        .map(|&b| (b.info().n_modes, b))
-        .collect();
-    all.sort_by_key(|(n, _)| *n);
-    all.dedup_by_key(|(n, _)| *n);
-    all
+    registry
+        .variants_of(body)
+        .into_iter()
+        .map(|b| (b.info().n_modes, b))
+        .collect()
 }
 
 /// An integrator the plan may choose.
