@@ -230,17 +230,20 @@ impl<'a> Probes<'a> {
 /// batches, each of as many runs as take about 2 ms: sub-millisecond runs are timed in
 /// batches, since one sample of them is mostly the clock and the scheduler.
 fn per_run_wall(first: f64, rounds: usize, mut run: impl FnMut()) -> f64 {
-    let batch = ((2e-3 / first.max(1e-7)).ceil() as usize).clamp(1, 1000);
     let walls = (0..rounds)
-        .map(|_| {
-            let t = Instant::now();
-            for _ in 0..batch {
-                run();
-            }
-            t.elapsed().as_secs_f64() / batch as f64
-        })
+        .map(|_| per_run_wall_batched(first, 2e-3, &mut run))
         .collect();
     median(walls)
+}
+
+/// One batch of as many runs as take about `batch_s` (at least one), timed: the wall per run.
+fn per_run_wall_batched(first: f64, batch_s: f64, mut run: impl FnMut()) -> f64 {
+    let batch = ((batch_s / first.max(1e-7)).ceil() as usize).clamp(1, 1000);
+    let t = Instant::now();
+    for _ in 0..batch {
+        run();
+    }
+    t.elapsed().as_secs_f64() / batch as f64
 }
 
 /// The errors of `a` against `b`: tip (m) and attitude (rad), maxima over the output times.
@@ -371,12 +374,18 @@ impl Candidate {
     }
 
     fn describe(&self) -> String {
+        // The rigid model has no modes; a spatial body's variants count coordinates over all
+        // its fields.
+        let modes = match (self.model, self.body.info().motion) {
+            (ModelKind::Rigid, _) => String::new(),
+            (_, MotionKind::Planar) => format!(", {} modes", self.modes),
+            (_, MotionKind::Spatial) => format!(", {} elastic coordinates", self.modes),
+        };
         format!(
-            "{} + {} {}, {} modes{}",
+            "{} + {} {}{modes}{}",
             model_name(self.model),
             self.method,
             self.setting(),
-            self.modes,
             if self.stiffening { ", stiffened" } else { "" }
         )
     }
@@ -807,7 +816,7 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
         choice.error.on(target),
         choice.timed.unwrap_or(choice.wall) * 1e3,
         if choice.timed.is_some() {
-            "the fastest, timed, of the candidates estimated within TOL (timed while their estimate is within 1.5x of the fastest timed)"
+            "the fastest, timed round-robin, of the candidates estimated within TOL (those whose estimate is within 1.5x of the fastest first timing)"
         } else {
             "the cheapest estimated within TOL"
         }
@@ -869,18 +878,37 @@ fn shortlist_times(
         .ok()?;
         Some(t.elapsed().as_secs_f64())
     };
-    // In order of estimate, while the estimate is within 1.5x of the fastest timed so far (an
-    // estimate can be low: a tolerance's steps held down by stability, a cache-cold probe).
-    let mut best: Option<(f64, usize)> = None;
-    for &i in feasible.iter().take(6) {
-        if best.is_some_and(|(t, _)| table[i].wall > 1.5 * t) {
+    // Who is timed: in order of estimate, while the estimate is within 1.5x of the fastest
+    // first timing so far (an estimate can be low: a tolerance's steps held down by stability,
+    // a cache-cold probe), at most six.
+    let mut members: Vec<(usize, f64)> = Vec::new();
+    let mut bound = f64::INFINITY;
+    for &i in &feasible {
+        if members.len() == 6 || table[i].wall > 1.5 * bound {
             break;
         }
         let c = table[i].clone();
         let Some(first) = once(&c) else { continue };
-        let t = per_run_wall(first, 3, || {
+        let t = per_run_wall(first, 1, || {
             let _ = once(&c);
         });
+        bound = bound.min(t);
+        members.push((i, first));
+    }
+    // Then all of them round-robin, in batches of about 5 ms, so that a change of load or clock
+    // during the timing hits every member alike: the choice between near ties is this one.
+    let mut walls: Vec<Vec<f64>> = vec![Vec::new(); members.len()];
+    for _ in 0..5 {
+        for (k, &(i, first)) in members.iter().enumerate() {
+            let c = &table[i];
+            walls[k].push(per_run_wall_batched(first, 5e-3, || {
+                let _ = once(c);
+            }));
+        }
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for (k, &(i, _)) in members.iter().enumerate() {
+        let t = median(std::mem::take(&mut walls[k]));
         table[i].timed = Some(t);
         if best.is_none_or(|(b, _)| t < b) {
             best = Some((t, i));
