@@ -123,6 +123,64 @@ fn spacecraft_slew_plans_the_perturbation_model_with_few_modes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// The other choices of the README's table: a loose tolerance or a rigid-body measure needs no
+/// elastic model at all; the spacecraft's attitude to 1 µrad needs its fewest coordinates; the
+/// spin-up's prescribed attitude its fewest modes (still stiffened).
+#[test]
+fn the_other_planned_choices() {
+    let expect = |scene_name: &str, tol: &str, on: &str, body: &str, model: Option<&str>| {
+        let (t, report, _) = plan(&scene(scene_name), tol, on, false);
+        assert_eq!(get(&t, "body").as_str(), Some(body), "{report}");
+        match model {
+            Some(m) => assert_eq!(get(&t, "model").as_str(), Some(m), "{report}"),
+            None => assert_ne!(get(&t, "model").as_str(), Some("rigid"), "{report}"),
+        }
+        t
+    };
+    expect(
+        "slew.toml",
+        "1e-3",
+        "attitude",
+        "planar_beam_n1",
+        Some("rigid"),
+    );
+    expect(
+        "spacecraft_slew.toml",
+        "1e-3",
+        "tip",
+        "spacecraft_n1",
+        Some("rigid"),
+    );
+    expect(
+        "spacecraft_slew.toml",
+        "1e-3",
+        "attitude",
+        "spacecraft_n1",
+        Some("rigid"),
+    );
+    expect(
+        "spacecraft_slew.toml",
+        "1e-6",
+        "attitude",
+        "spacecraft_n1",
+        None,
+    );
+    let t = expect("spinup_6.toml", "1e-3", "attitude", "spin_arm_n2", None);
+    assert_eq!(get(&t, "stiffening").as_bool(), Some(true));
+    // No candidate reaches 1 µm on the spin-up: 8 modes leave 6.4e-6 m against 16.
+    let o = quasiflex(&[
+        "plan",
+        &scene("spinup_6.toml"),
+        "--tol",
+        "1e-6",
+        "--on",
+        "tip",
+    ]);
+    assert!(!o.status.success());
+    let report = String::from_utf8_lossy(&o.stdout);
+    assert!(report.contains("8: tip 6.4e-6 m"), "{report}");
+}
+
 #[test]
 fn plan_refuses_what_it_cannot_meet_or_read() {
     let slew = scene("slew.toml");

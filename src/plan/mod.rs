@@ -150,16 +150,12 @@ impl<'a> Probes<'a> {
         if let Some(i) = self.done.iter().position(|(k, _)| *k == key) {
             return self.done[i].1.as_ref().map_err(Clone::clone);
         }
+        let (scene, path) = (self.scene, self.path);
+        let go =
+            |sink: &mut ProbeSink| simulate(scene, path, body, model, Scheme::Spec(spec), sink);
         let start = Instant::now();
         let mut sink = ProbeSink::default();
-        let run = simulate(
-            self.scene,
-            self.path,
-            body,
-            model,
-            Scheme::Spec(spec),
-            &mut sink,
-        );
+        let run = go(&mut sink);
         let mut wall = start.elapsed().as_secs_f64();
         let result = match run {
             Ok(sim) if sink.trace.t.len() == self.scene.output_times().len() => {
@@ -168,14 +164,7 @@ impl<'a> Probes<'a> {
                     // A short run is timed again: one sample of a millisecond is mostly noise.
                     if wall < 0.02 {
                         wall = per_run_wall(wall, 3, || {
-                            let _ = simulate(
-                                self.scene,
-                                self.path,
-                                body,
-                                model,
-                                Scheme::Spec(spec),
-                                &mut ProbeSink::default(),
-                            );
+                            let _ = go(&mut ProbeSink::default());
                         });
                     }
                     Ok(Probe {
