@@ -67,6 +67,9 @@ pub struct Method {
     pub chart_ladder: &'static [f64],
     /// The chart's ladder on a spatial body, where it differs.
     pub spatial_ladder: Option<&'static [f64]>,
+    /// Order of accuracy (of the solution for a step method; Dormand–Prince's fifth): the
+    /// planner's Richardson estimate uses it.
+    pub order: i32,
     /// The scheme at one setting.
     pub scheme: fn(f64) -> Scheme,
 }
@@ -95,14 +98,14 @@ fn gen_alpha(h: f64) -> Scheme {
 /// Every integrator charted and mapped, in chart order: adding a scheme is one line here.
 #[rustfmt::skip]
 pub const METHODS: &[Method] = &[
-    Method { name: "rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &RK4_STEPS, spatial_ladder: None, scheme: rk4 },
-    Method { name: "dopri5", setting: Setting::Tolerance, models: ALL_MODELS, chart_ladder: &DP_RTOLS, spatial_ladder: None, scheme: dopri_scheme },
-    Method { name: "exp_rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &EXP_STEPS, spatial_ladder: None, scheme: exp_rk4_scheme },
-    Method { name: "split", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), scheme: split },
+    Method { name: "rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &RK4_STEPS, spatial_ladder: None, order: 4, scheme: rk4 },
+    Method { name: "dopri5", setting: Setting::Tolerance, models: ALL_MODELS, chart_ladder: &DP_RTOLS, spatial_ladder: None, order: 5, scheme: dopri_scheme },
+    Method { name: "exp_rk4", setting: Setting::Step, models: ALL_MODELS, chart_ladder: &EXP_STEPS, spatial_ladder: None, order: 4, scheme: exp_rk4_scheme },
+    Method { name: "split", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), order: 2, scheme: split },
     // The perturbation model runs an implicit spec split (RK4 + generalized-α, one linear solve).
-    Method { name: "split_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), scheme: gen_alpha },
-    Method { name: "trapezoidal", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, scheme: trapezoidal },
-    Method { name: "gen_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, scheme: gen_alpha },
+    Method { name: "split_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Perturbation], chart_ladder: &SPLIT_STEPS, spatial_ladder: Some(&SPATIAL_SPLIT_STEPS), order: 2, scheme: gen_alpha },
+    Method { name: "trapezoidal", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, order: 2, scheme: trapezoidal },
+    Method { name: "gen_alpha_0.8", setting: Setting::Step, models: &[ModelKind::Full], chart_ladder: &IMPLICIT_STEPS, spatial_ladder: None, order: 2, scheme: gen_alpha },
 ];
 
 /// One run of the chart.

@@ -36,7 +36,7 @@ mod write;
 
 pub use estimate::Target;
 
-use crate::chart::cases::{REF_STEP, dopri, exp_rk4, model_name};
+use crate::chart::cases::{self, Method, REF_STEP, Setting, dopri, exp_rk4, model_name};
 use crate::chart::measure::{Trace, median, reference_trace};
 use crate::record::Sink;
 use crate::run::{load_scene, simulate};
@@ -264,66 +264,28 @@ fn family_of(registry: &Registry, body: &dyn Body) -> Vec<Variant> {
         .collect()
 }
 
-/// An integrator the plan may choose.
-#[derive(Clone, Copy)]
-struct Method {
-    name: &'static str,
-    /// Order of a fixed-step method; `None` for Dormand–Prince (a tolerance).
-    order: Option<i32>,
-    spec: fn(f64) -> IntegratorSpec,
-    /// Whether it is offered for the rigid model (the implicit and exponential schemes gain
-    /// nothing without stiff modes).
-    rigid: bool,
-}
-
-const METHODS: &[Method] = &[
-    Method {
-        name: "exp_rk4",
-        order: Some(4),
-        spec: exp_rk4,
-        rigid: false,
-    },
-    Method {
-        name: "rk4",
-        order: Some(4),
-        spec: |step| IntegratorSpec::Rk4 { step },
-        rigid: true,
-    },
-    Method {
-        name: "dopri5",
-        order: None,
-        spec: dopri,
-        rigid: true,
-    },
-    Method {
-        name: "trapezoidal",
-        order: Some(2),
-        spec: |step| IntegratorSpec::Trapezoidal { step },
-        rigid: false,
-    },
-    Method {
-        name: "gen_alpha_0.8",
-        order: Some(2),
-        spec: crate::chart::cases::generalized_alpha,
-        rigid: false,
-    },
-];
-
 /// A mode count is planned while its model error is at most this share of TOL …
 const MODEL_SHARE_MAX: f64 = 0.9;
 /// … and no larger count once one is at most this share.
 const MODEL_SHARE_ENOUGH: f64 = 0.25;
-/// Whether the plan weighs `method` for `model` on `body`: not the implicit or exponential
-/// schemes for the rigid model (no stiff modes), not the implicit split schemes of a spatial
-/// perturbation model (each step assembles and factors the dense first-order matrix: five
-/// times the full model's trapezoidal step, as the chart measures).
-fn offered(method: &Method, model: ModelKind, body: &dyn Body) -> bool {
-    match model {
-        ModelKind::Rigid => method.rigid,
-        ModelKind::Perturbation => {
-            body.info().motion == MotionKind::Planar || method.order != Some(2)
-        }
-        ModelKind::Full => true,
+/// The chart's integrators ([`cases::lines`]) the plan weighs for `model` on `body`: all but
+/// the split schemes of a spatial perturbation model, whose step assembles and factors the
+/// dense first-order matrix (five times the full model's trapezoidal step; the chart stops
+/// their ladder early there too, [`Method::spatial_ladder`]).
+fn offered(body: &dyn Body) -> impl Iterator<Item = (ModelKind, &'static Method)> + '_ {
+    cases::lines().into_iter().filter(move |(model, method)| {
+        !(*model == ModelKind::Perturbation
+            && body.info().motion == MotionKind::Spatial
+            && method.spatial_ladder.is_some())
+    })
+}
+
+/// The scene form of a chart scheme: the perturbation model runs a scene's `trapezoidal` as
+/// the split trapezoidal scheme, which is what [`Scheme::Split`] is.
+fn spec_of(scheme: Scheme) -> IntegratorSpec {
+    match scheme {
+        Scheme::Spec(spec) => spec,
+        Scheme::Split { h } => IntegratorSpec::Trapezoidal { step: h },
     }
 }
 
@@ -406,8 +368,10 @@ fn plan_method(
     let scene = probes.scene;
     let interval = scene.output_interval;
     let duration = scene.duration;
-    match method.order {
-        Some(order) => {
+    let spec = |setting: f64| spec_of((method.scheme)(setting));
+    match method.setting {
+        Setting::Step => {
+            let order = method.order;
             // The coarsest pair of steps that both run, halving from the probe step.
             let mut h1 = probe_step(scene);
             let mut last_err = String::new();
@@ -415,11 +379,9 @@ fn plan_method(
             // stiffest mode (RK4: h ω_max < 2.8) may lie that far below it.
             for _ in 0..6 {
                 let h2 = h1 / 2.0;
-                let coarse = probes
-                    .run(body, model, (method.spec)(h1))
-                    .map(|p| p.trace.clone());
+                let coarse = probes.run(body, model, spec(h1)).map(|p| p.trace.clone());
                 let fine = probes
-                    .run(body, model, (method.spec)(h2))
+                    .run(body, model, spec(h2))
                     .map(|p| (p.trace.clone(), p.wall / p.steps as f64));
                 match (coarse, fine) {
                     (Ok(c), Ok((f, per_step))) => {
@@ -430,7 +392,7 @@ fn plan_method(
                                 format!("no step above {:.0e} s meets it", interval * 1e-6)
                             })?;
                         let steps = (duration / h).ceil();
-                        return Ok(((method.spec)(h), m.error_at(h), per_step * steps));
+                        return Ok((spec(h), m.error_at(h), per_step * steps));
                     }
                     (Err(e), _) | (_, Err(e)) => last_err = e,
                 }
@@ -438,19 +400,19 @@ fn plan_method(
             }
             Err(format!("failed down to h = {} s: {last_err}", short(h1)))
         }
-        None => {
+        Setting::Tolerance => {
             let [r1, r2] = DP_PROBES;
             let (a, steps1) = probes
-                .run(body, model, dopri(r1))
+                .run(body, model, spec(r1))
                 .map(|p| (p.trace.clone(), p.steps))?;
             let (b, per_step, steps2) = probes
-                .run(body, model, dopri(r2))
+                .run(body, model, spec(r2))
                 .map(|p| (p.trace.clone(), p.wall / p.steps as f64, p.steps))?;
             let m = TolModel::from_pair(r1, r2, errors(&a, &b), [steps1, steps2]);
             let rtol = m
                 .rtol_for(INTEGRATOR_SAFETY * budget, target, DP_LOOSEST)
                 .ok_or("no tolerance down to 1e-12 meets it")?;
-            Ok((dopri(rtol), m.error_at(rtol), per_step * m.steps_at(rtol)))
+            Ok((spec(rtol), m.error_at(rtol), per_step * m.steps_at(rtol)))
         }
     }
 }
@@ -466,11 +428,8 @@ fn turn(trace: &Trace) -> f64 {
     })
 }
 
-/// A model's error at each candidate mode count, and the reasons printed with the plan.
-struct ModelErrors {
-    /// (modes, body, error of the model with that many modes).
-    by_modes: Vec<(usize, &'static dyn Body, Errors)>,
-}
+/// A model's error at each candidate mode count: (modes, body, error with that many modes).
+type ByModes = Vec<(usize, &'static dyn Body, Errors)>;
 
 pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     let started = Instant::now();
@@ -614,7 +573,7 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
         }
     ));
     if truncation.by_modes.len() == 1
-        && truncation.by_modes[0].1.info().name == truncation.reference_name
+        && truncation.by_modes[0].1.info().name == truncation.reference.info().name
     {
         notes.push(
             "truncation: not measured, the body has one mode count (declare `variants: modes = [..]` \
@@ -625,7 +584,7 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     notes.push(format!(
         "truncation, full models against the {}-mode reference ({}, exponential RK4 h = {} s): {}",
         truncation.reference_modes,
-        truncation.reference_name,
+        truncation.reference.info().name,
         short(h_probe),
         truncation
             .by_modes
@@ -638,27 +597,21 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     // Each model's error at each mode count.
     // The rigid model's error is the whole elastic effect.
     let rigid_error = elastic;
-    let mut models: Vec<(ModelKind, ModelErrors)> = Vec::new();
+    let mut models: Vec<(ModelKind, ByModes)> = Vec::new();
     if rigid_trace.is_some() {
         models.push((
             ModelKind::Rigid,
-            ModelErrors {
-                by_modes: vec![(0, smallest_of(&truncation), rigid_error)],
-            },
+            vec![(0, smallest_of(&truncation), rigid_error)],
         ));
     }
-    let full = ModelErrors {
-        by_modes: truncation
-            .by_modes
-            .iter()
-            .filter(|(_, b, _)| b.generated(ModelKind::Full))
-            .map(|&(n, b, e)| (n, b, e.plus(stiff_error)))
-            .collect(),
-    };
+    let full = truncation
+        .by_modes
+        .iter()
+        .filter(|(_, b, _)| b.generated(ModelKind::Full))
+        .map(|&(n, b, e)| (n, b, e.plus(stiff_error)))
+        .collect();
     models.push((ModelKind::Full, full));
-    let mut pert = ModelErrors {
-        by_modes: Vec::new(),
-    };
+    let mut pert = ByModes::new();
     let scale = Errors::new(truncation.tip_scale, turn_size);
     let all_prescribed = scene.prescribed.mask().iter().all(|m| *m);
     for &(n, b, e) in &truncation.by_modes {
@@ -673,7 +626,7 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
                      perturbation model is exact",
                     p.eps
                 ));
-                pert.by_modes.push((n, b, e.plus(stiff_error)));
+                pert.push((n, b, e.plus(stiff_error)));
             }
             Ok(p) => {
                 let own = perturbation_error(p.eps, scale);
@@ -681,13 +634,12 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
                     "perturbation, {n} modes: ε = {:.2e} (first-order run), 4ε² estimate: tip {:.1e} m, attitude {:.1e} rad",
                     p.eps, own.tip, own.attitude
                 ));
-                pert.by_modes.push((n, b, e.plus(stiff_error).plus(own)));
+                pert.push((n, b, e.plus(stiff_error).plus(own)));
             }
             Err(err) => notes.push(format!("perturbation, {n} modes: the probe failed: {err}")),
         }
         // Enough: more modes only cost more once the model error is a quarter of TOL.
         if pert
-            .by_modes
             .last()
             .is_some_and(|(_, _, e)| e.on(target) <= MODEL_SHARE_ENOUGH * tol)
         {
@@ -703,7 +655,7 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     let mut rejected: Vec<String> = Vec::new();
     for (model, errs) in &models {
         let mut counts = Vec::new();
-        for &(modes, b, e) in &errs.by_modes {
+        for &(modes, b, e) in errs {
             if e.on(target) <= MODEL_SHARE_MAX * tol {
                 counts.push((modes, b, e));
                 if e.on(target) <= MODEL_SHARE_ENOUGH * tol {
@@ -713,7 +665,6 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
         }
         if counts.is_empty() {
             let best = errs
-                .by_modes
                 .iter()
                 .map(|(_, _, e)| e.on(target))
                 .fold(f64::INFINITY, f64::min);
@@ -725,11 +676,11 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
         }
         for (modes, b, model_error) in counts {
             let budget = tol - model_error.on(target);
-            for m in METHODS.iter().filter(|m| offered(m, *model, b)) {
+            for (_, m) in offered(b).filter(|(on, _)| on == model) {
                 match plan_method(&mut probes, b, *model, m, budget, target) {
                     Ok((spec, int_error, wall)) => table.push(Candidate {
                         model: *model,
-                        modes: modes.max(if *model == ModelKind::Rigid { 0 } else { 1 }),
+                        modes,
                         body: b,
                         stiffening: stiffened && *model != ModelKind::Rigid,
                         method: m.name,
@@ -942,10 +893,9 @@ fn smallest_of(t: &Truncation) -> &'static dyn Body {
 
 /// The full models of a family against its reference.
 struct Truncation {
-    by_modes: Vec<(usize, &'static dyn Body, Errors)>,
+    by_modes: ByModes,
     reference: &'static dyn Body,
     reference_modes: usize,
-    reference_name: &'static str,
     reference_trace: Trace,
     /// The reference's largest |tip|, m.
     tip_scale: f64,
@@ -992,7 +942,6 @@ fn truncation_probes(
         by_modes,
         reference,
         reference_modes,
-        reference_name: reference.info().name,
         reference_trace,
         tip_scale: tip,
         modal_tip,
@@ -1080,7 +1029,7 @@ fn verify(
         "verified against the {}-mode reference ({}, exponential RK4 h = {REF_STEP:e} s, {ref_wall:.2} s): \
          tip error {:.2e} m, attitude error {:.2e} rad, wall {:.3} ms median of 7 (planned {:.3} ms): {}",
         truncation.reference_modes,
-        truncation.reference_name,
+        truncation.reference.info().name,
         measured.tip,
         measured.attitude,
         wall * 1e3,
