@@ -9,14 +9,14 @@
 //! is refused: its witness is the 3-D d'Alembert sum of `bodies/tests/spatial_full.rs`.
 
 use anyhow::{Context, bail};
-use quasiflex_bodies::hand::printed::{TermDiff, compare};
-use quasiflex_bodies::hand::witness::{self, ForceDirection, PointLoad, Rng, Sample, planar_loads};
-use quasiflex_bodies::hand::{PlanarBeamData, Term};
 use quasiflex_codegen::body::{BodyIntegrals, LoadPointKind};
 use quasiflex_codegen::lagrange::PlanarModel;
 use quasiflex_codegen::pipeline::{self, Source};
 use quasiflex_codegen::spec::ForceDir;
 use quasiflex_runtime::{Body, Registry};
+use quasiflex_witnesses::printed::{TermDiff, compare};
+use quasiflex_witnesses::witness::{self, ForceDirection, PointLoad, Rng, Sample, planar_loads};
+use quasiflex_witnesses::{PlanarBeamData, Term};
 use std::collections::BTreeSet;
 use std::path::Path;
 

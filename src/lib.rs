@@ -11,10 +11,13 @@
 //! }
 //! ```
 //!
-//! Owns the CLI (`run`, `chart`, `plan`, `stability`, `sweep`, `expand`, `check`), scene runs and their reports; it must not
-//! re-implement physics that belongs to a crate (derivation: `quasiflex-codegen`; integration:
-//! `quasiflex-runtime`; reference equations: `quasiflex-bodies::hand`) nor name a body: bodies
-//! come from the registry it is given.
+//! Owns the CLI (`run`, `chart`, `plan`, `stability`, `sweep`, `expand`, `check`, `bodies`),
+//! scene runs and their reports; it must not re-implement physics that belongs to a crate
+//! (derivation: `quasiflex-codegen`; integration: `quasiflex-runtime`; reference equations:
+//! `quasiflex-witnesses`) nor name a body: bodies come from the registry it is given. The
+//! shipped bodies (`quasiflex-bodies`) are linked only into this package's own binary (the
+//! default feature `shipped-bodies`); a crate of one's own depends on this one with
+//! `default-features = false` and compiles none of them.
 
 pub mod chart;
 pub mod check;

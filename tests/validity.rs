@@ -256,3 +256,77 @@ fn a_slew_beyond_validity_says_so_in_both_models() {
         );
     }
 }
+
+/// `[validity] action = "off"`: no measure is taken and nothing is reported, and the motion is
+/// the monitored run's bit for bit (the monitors only observe). The full model's run beyond
+/// validity completes silently; the perturbation model's overflow is reported as the
+/// integrator's own failure, not as one after a crossing.
+#[test]
+fn monitors_off_report_nothing_and_change_no_state() {
+    let b = body("planar_beam_n16");
+    let (warned, off) = (
+        hard_slew("full", ""),
+        hard_slew("full", "[validity]\naction = \"off\"\n"),
+    );
+    let (mut t_warned, mut t_off) = (Trace::default(), Trace::default());
+    let run = |s: &Scene, trace: &mut Trace| {
+        simulate(
+            s,
+            "slew.toml",
+            b,
+            s.model,
+            Scheme::Spec(s.integrator),
+            trace,
+        )
+        .unwrap()
+    };
+    let sim_warned = run(&warned, &mut t_warned);
+    let sim_off = run(&off, &mut t_off);
+    assert!(!sim_warned.violations.is_empty());
+    assert!(sim_off.violations.is_empty() && sim_off.warnings.is_empty());
+    assert_eq!(t_warned.0, t_off.0);
+
+    let pert = hard_slew("perturbation", "[validity]\naction = \"off\"\n");
+    let e = simulate(
+        &pert,
+        "slew.toml",
+        b,
+        ModelKind::Perturbation,
+        Scheme::Spec(pert.integrator),
+        &mut Trace::default(),
+    )
+    .unwrap_err()
+    .downcast::<SimulateError>()
+    .unwrap();
+    let SimulateError::Integrate(error) = &e else {
+        panic!("{e}");
+    };
+    assert!(error.to_string().starts_with("non-finite"), "{error}");
+}
+
+/// A rest-to-rest slew from rest (the shipped slew, 16 modes, both models) warns of nothing:
+/// both rigid rates start at zero, and the rate ratio is measured against the first elastic
+/// frequency there.
+#[test]
+fn a_slew_from_rest_warns_of_nothing() {
+    let b = body("planar_beam_n16");
+    let shipped =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/slew.toml")).unwrap();
+    for model in [ModelKind::Perturbation, ModelKind::Full] {
+        let s = scene(&shipped.replace("body = \"planar_beam\"", "body = \"planar_beam_n16\""));
+        let sim = simulate(
+            &s,
+            "slew.toml",
+            b,
+            model,
+            Scheme::Spec(s.integrator),
+            &mut Trace::default(),
+        )
+        .unwrap();
+        assert!(
+            sim.warnings.is_empty() && sim.violations.is_empty(),
+            "{model:?}: {:?}",
+            sim.warnings
+        );
+    }
+}

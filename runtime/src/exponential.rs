@@ -27,13 +27,11 @@
 //! over the blocks (four of them products with `L`).
 
 use crate::ode::{
-    IntegrateError, Integrator, OdeSystem, Outcome, Stats, check_outputs, check_step,
-    integrate_fixed,
+    FixedMethod, FixedStep, IntegrateError, Integrator, OdeSystem, Stats, check_step,
 };
 use nalgebra::allocator::Allocator;
 use nalgebra::linalg::balancing::{balance_parlett_reinsch, unbalance};
 use nalgebra::{DMatrix, DefaultAllocator, Dim, Matrix1, Matrix2, OMatrix, SVector};
-use std::ops::ControlFlow;
 use std::ops::{Add, Mul, Sub};
 
 /// Fixed-step exponential Runge–Kutta of stiff order 4 with `L` frozen at the initial state.
@@ -453,42 +451,52 @@ impl ExpRk4 {
     }
 }
 
-impl Integrator for ExpRk4 {
-    fn integrate<const N: usize, S, O>(
-        &self,
+/// The exponential RK4 step as a [`FixedMethod`]: `L` frozen at the start (kept across a
+/// restart: any `L` gives a consistent method), the operators of the last step length.
+pub struct ExpMethod {
+    l_rows: Vec<Vec<(usize, f64)>>,
+    ops: Option<Operators>,
+}
+
+impl<const N: usize, S: OdeSystem<N>> FixedMethod<N, S> for ExpMethod {
+    fn step(
+        &mut self,
         sys: &mut S,
+        t: f64,
+        y: &SVector<f64, N>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> Result<SVector<f64, N>, IntegrateError> {
+        // Equal output intervals give steps equal to round-off: keep the operators.
+        if self.ops.as_ref().is_none_or(|o| (o.h - h).abs() > 1e-9 * h) {
+            self.ops = Some(Operators::new(&self.l_rows, h)?);
+        }
+        let ops = self.ops.as_ref().expect("operators were just built");
+        ExpRk4::step(ops, sys, t, h, y, &mut stats.rhs_evals)
+    }
+}
+
+impl Integrator for ExpRk4 {
+    type Solver<const N: usize, S: OdeSystem<N>> = FixedStep<N, S, ExpMethod>;
+
+    fn solver<const N: usize, S: OdeSystem<N>>(
+        &self,
+        mut sys: S,
         t0: f64,
         y0: SVector<f64, N>,
-        t_out: &[f64],
-        observer: O,
-    ) -> Result<Outcome<N>, IntegrateError>
-    where
-        S: OdeSystem<N>,
-        O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
-    {
+        t_stop: f64,
+    ) -> Result<Self::Solver<N, S>, IntegrateError> {
         check_step("exponential RK4", self.h)?;
-        check_outputs(t0, t_out)?;
         let mut stats = Stats::default();
-        let l_rows = linear_part(sys, t0, &y0, &mut stats.rhs_evals)?;
-        let mut ops: Option<Operators> = None;
-        integrate_fixed(
-            self.h,
-            self.max_steps,
+        let l_rows = linear_part(&mut sys, t0, &y0, &mut stats.rhs_evals)?;
+        let method = ExpMethod { l_rows, ops: None };
+        Ok(FixedStep::new(
             sys,
-            t0,
-            y0,
-            t_out,
-            observer,
+            method,
+            (self.h, self.max_steps),
+            (t0, y0, t_stop),
             stats,
-            |sys, t, y, h, stats| {
-                // Equal output intervals give steps equal to round-off: keep the operators.
-                if ops.as_ref().is_none_or(|o| (o.h - h).abs() > 1e-9 * h) {
-                    ops = Some(Operators::new(&l_rows, h)?);
-                }
-                let ops = ops.as_ref().expect("operators were just built");
-                Self::step(ops, sys, t, h, y, &mut stats.rhs_evals)
-            },
-        )
+        ))
     }
 }
 
@@ -497,6 +505,7 @@ mod tests {
     use super::*;
     use crate::ode::RhsError;
     use nalgebra::{Vector1, Vector2};
+    use std::ops::ControlFlow;
 
     /// `[e^A, φ1(A), …, φp(A)]` from one exponential of the augmented matrix
     /// `[[A, I, 0…], [0, 0, I…], …, [0…0]]` of size `(p+1)m` (Al-Mohy & Higham 2011, Thm 2.1).

@@ -33,11 +33,9 @@
 use crate::linalg::{Factorization, Lu};
 use crate::model::FullModel;
 use crate::ode::{
-    IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Stats, Stretches, check_outputs,
-    check_step, first_non_finite, flush_subnormals, project_step,
+    FixedMethod, FixedStep, IntegrateError, Integrator, OdeSystem, RhsError, Stats, check_step,
 };
 use nalgebra::{SMatrix, SVector};
-use std::ops::ControlFlow;
 
 #[cfg(test)]
 mod tests;
@@ -370,94 +368,76 @@ fn fd_jacobian<const N: usize, S: OdeSystem<N>>(
     Ok(())
 }
 
-impl Integrator for GeneralizedAlpha {
-    fn integrate<const N: usize, S, O>(
-        &self,
+/// The generalized-α step as a [`FixedMethod`]: the algorithmic rate `ż` and `F` carried from
+/// one step's end to the next's start (restarted as `ż = F` at a breakpoint), the Jacobian and
+/// the factored iteration matrix kept while they serve.
+pub struct AlphaMethod<const N: usize> {
+    scheme: GeneralizedAlpha,
+    work: Work<N>,
+    rates: Option<(SVector<f64, N>, SVector<f64, N>)>,
+}
+
+impl<const N: usize, S: OdeSystem<N>> FixedMethod<N, S> for AlphaMethod<N> {
+    fn step(
+        &mut self,
         sys: &mut S,
+        t: f64,
+        z: &SVector<f64, N>,
+        h: f64,
+        stats: &mut Stats,
+    ) -> Result<SVector<f64, N>, IntegrateError> {
+        let (zd, fz) = match self.rates.take() {
+            Some(r) => r,
+            None => {
+                let mut f = SVector::zeros();
+                sys.rhs(t, z, &mut f)
+                    .map_err(|e| IntegrateError::from_rhs(e, t))?;
+                stats.rhs_evals += 1;
+                (f, f)
+            }
+        };
+        let (z1, zd1, f1) =
+            self.scheme
+                .step(sys, t, h, (z, &zd, &fz), &mut self.work, stats, None)?;
+        // The carried rates stay those of the unprojected state: they differ by the
+        // projection, within the Newton tolerance.
+        self.rates = Some((zd1, f1));
+        Ok(z1)
+    }
+
+    fn restart(&mut self) {
+        self.rates = None;
+    }
+
+    fn new_state(&mut self) {
+        self.rates = None;
+        self.work.stale = true;
+    }
+}
+
+impl Integrator for GeneralizedAlpha {
+    type Solver<const N: usize, S: OdeSystem<N>> = FixedStep<N, S, AlphaMethod<N>>;
+
+    fn solver<const N: usize, S: OdeSystem<N>>(
+        &self,
+        sys: S,
         t0: f64,
         y0: SVector<f64, N>,
-        t_out: &[f64],
-        mut observer: O,
-    ) -> Result<Outcome<N>, IntegrateError>
-    where
-        S: OdeSystem<N>,
-        O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
-    {
+        t_stop: f64,
+    ) -> Result<Self::Solver<N, S>, IntegrateError> {
         self.check()?;
-        check_outputs(t0, t_out)?;
-        let f0 = sys.factorizations();
-        let mut stats = Stats::default();
-        let mut work = Work::new();
-        let mut stretches = Stretches::new(sys.breakpoints(), t0, self.h);
-        let (mut t, mut z) = (t0, y0);
-        // `None`: (re)start with `ż = F` (at t0 and after a load breakpoint).
-        let mut rates: Option<(SVector<f64, N>, SVector<f64, N>)> = None;
-        let mut stopped = false;
-        for &tout in t_out {
-            while let Some(stretch) = stretches.next(t, tout) {
-                for i in 0..stretch.steps {
-                    if stats.steps >= self.max_steps {
-                        return Err(IntegrateError::MaxSteps {
-                            t,
-                            max_steps: self.max_steps,
-                        });
-                    }
-                    let ts = stretch.time(i);
-                    let (zd, fz) = match rates.take() {
-                        Some(r) => r,
-                        None => {
-                            let mut f = SVector::zeros();
-                            sys.rhs(ts, &z, &mut f)
-                                .map_err(|e| IntegrateError::from_rhs(e, ts))?;
-                            stats.rhs_evals += 1;
-                            (f, f)
-                        }
-                    };
-                    let (z1, zd1, f1) = self.step(
-                        sys,
-                        ts,
-                        stretch.h,
-                        (&z, &zd, &fz),
-                        &mut work,
-                        &mut stats,
-                        None,
-                    )?;
-                    let t1 = if i + 1 == stretch.steps {
-                        stretch.end
-                    } else {
-                        stretch.time(i + 1)
-                    };
-                    if let Some(k) = first_non_finite(&z1) {
-                        return Err(IntegrateError::NonFinite {
-                            t: t1,
-                            what: format!("state component {k}"),
-                        });
-                    }
-                    t = t1;
-                    z = z1;
-                    // The carried rates stay those of the unprojected state: they differ by
-                    // the projection, within the Newton tolerance.
-                    project_step(sys, &mut z, &mut stats);
-                    flush_subnormals(&mut z);
-                    rates = Some((zd1, f1));
-                    stats.steps += 1;
-                }
-                if stretch.at_break {
-                    rates = None;
-                }
-            }
-            if observer(t, &z).is_break() {
-                stopped = true;
-                break;
-            }
-        }
-        stats.factorizations += sys.factorizations() - f0;
-        Ok(Outcome {
-            t,
-            y: z,
-            stats,
-            stopped,
-        })
+        let method = AlphaMethod {
+            scheme: *self,
+            work: Work::new(),
+            rates: None,
+        };
+        Ok(FixedStep::new(
+            sys,
+            method,
+            (self.h, self.max_steps),
+            (t0, y0, t_stop),
+            Stats::default(),
+        ))
     }
 }
 

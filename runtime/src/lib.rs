@@ -4,7 +4,9 @@
 //! * the model traits that generated code implements ([`model`]): the full nonlinear model in
 //!   quasi-coordinates, the zero-order (rigid) model, the first-order (linear time-varying) model
 //!   and the reconstruction of the total motion (THEORY 3.4, 4.4–4.6);
-//! * integrators ([`ode`]): fixed-step RK4 and adaptive Dormand–Prince 5(4) with dense output;
+//! * integrators ([`ode`]) and the runs they start, which their owner steps ([`Solver`]: step,
+//!   advance to a time, interpolate, read and replace the state, change the inputs between
+//!   steps): fixed-step RK4 and adaptive Dormand–Prince 5(4) with dense output;
 //!   the exponential RK4 that integrates the stiff linear part exactly ([`exponential`]);
 //!   implicit generalized-α and the trapezoidal rule with Newton on the system's Jacobian (the
 //!   generated one for the full model) ([`implicit`]);
@@ -59,6 +61,10 @@ pub use monitor::{
     ConservationMonitor, Drift, ValidityAction, ValidityMonitor, ValidityReason,
     ValidityThresholds, Violation,
 };
-pub use ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, RhsError, Rk4, Stats};
+pub use ode::{
+    AnySolver, Dopri5, Dopri5Solver, FixedMethod, FixedStep, IntegrateError, Integrator, OdeSystem,
+    Outcome, RhsError, Rk4, Solver, Stats,
+};
 pub use scene::{IntegratorSpec, ModelKind, Scene, SceneError};
 pub use simulate::{Observation, Observer, Run, RunOutcome, Scheme, SimulateError};
+pub use split::{SplitGeneralizedAlpha, SplitSolver, SplitTrapezoid};

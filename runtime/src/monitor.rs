@@ -106,6 +106,9 @@ pub enum ValidityAction {
     /// Perturbation model: when `|θ1|` passes its bound, restart the zero-order motion from the
     /// total rigid state (THEORY 6.2); the other measures warn.
     Relinearise,
+    /// No monitor runs: no size measure, no spectrum, no warning (a run whose validity is
+    /// known, timed without the monitors' cost).
+    Off,
 }
 
 /// The validity policy of a run (a scene's `[validity]` table): thresholds beyond which the
@@ -114,6 +117,14 @@ pub enum ValidityAction {
 /// Defaults: rate ratio 10 %, 0.1 rad, 5 % of the body length and slope 0.1 are where the
 /// neglected second-order terms (products of first-order quantities, `sin θ1 − θ1`, the
 /// nonlinear strain `½ w'²` against `w'`) reach about 1 % to 10 % of the retained ones.
+///
+/// The rate ratio is `|ω1| / max(|ω0|, ω_ref)`. What it bounds is the neglected gyroscopic
+/// product `ω1 × v1` of two first-order quantities against the retained terms of the same
+/// first-order motion: `ω0 × v1` and its own inertia `v̇1 ~ ω_c v1`, with `ω_c` the rate at
+/// which the first-order motion varies. Its fast part varies at the elastic frequencies, so
+/// `ω_ref` defaults to the body's first elastic frequency (a body at rest or starting from
+/// rest is not alarmed by a tiny `|ω1|` over a tiny `|ω0|`); its slow, rigid part, `ω1` held
+/// over the run's time scale, is what `|θ1|` measures.
 ///
 /// The spin rule (bodies generated without geometric stiffening): in mean axes the first
 /// elastic frequency is `ω² = ω1² − Ω²` without the stiffening and `ω1² + (k − 1) Ω²` with it
@@ -139,9 +150,9 @@ pub struct ValidityThresholds {
     pub action: ValidityAction,
     /// Largest `|ω1| / max(|ω0|, omega_ref)`.
     pub rate_ratio: f64,
-    /// Floor of `|ω0|` in the rate ratio, rad/s: the rigid rates of interest, so that a body at
-    /// rest does not trip the monitor with a tiny `|ω1|`.
-    pub omega_ref: f64,
+    /// Floor of `|ω0|` in the rate ratio, rad/s; `None`: the body's first elastic frequency
+    /// (1e-3 rad/s for a monitor without a body).
+    pub omega_ref: Option<f64>,
     /// Largest `|π1|` (planar `|θ1|`), rad.
     pub rotation: f64,
     /// Largest `max |Φ q| / ℓ`.
@@ -163,7 +174,7 @@ impl Default for ValidityThresholds {
         Self {
             action: ValidityAction::Warn,
             rate_ratio: 0.1,
-            omega_ref: 1e-3,
+            omega_ref: None,
             rotation: 0.1,
             deflection_ratio: 0.05,
             slope: 0.1,
@@ -236,7 +247,7 @@ impl fmt::Display for Violation {
             )
         };
         match self.reason {
-            ValidityReason::RateRatio => first(f, "|ω1|/|ω0|"),
+            ValidityReason::RateRatio => first(f, "|ω1|/max(|ω0|, ω_ref)"),
             ValidityReason::Rotation => first(f, "|θ1| (rad)"),
             ValidityReason::Deflection => field(f, "max|Φq|/ℓ"),
             ValidityReason::Slope => field(f, "max|∂u/∂x|"),
@@ -261,9 +272,14 @@ pub struct ValidityMonitor {
     pub thresholds: ValidityThresholds,
     /// `ω1` of the spin rule, rad/s; `None`: no spin rule (a body with geometric stiffening).
     pub spin_frequency: Option<f64>,
+    /// The floor of `|ω0|` in the rate ratio, rad/s ([`ValidityThresholds::omega_ref`]).
+    rate_floor: f64,
     violations: Vec<Violation>,
     worst: [f64; 3],
 }
+
+/// The floor of the rate ratio without a body.
+const BODILESS_RATE_FLOOR: f64 = 1e-3;
 
 impl ValidityMonitor {
     /// A monitor with the given thresholds (no spin rule).
@@ -271,18 +287,31 @@ impl ValidityMonitor {
         Self {
             thresholds,
             spin_frequency: None,
+            rate_floor: thresholds.omega_ref.unwrap_or(BODILESS_RATE_FLOOR),
             violations: Vec::new(),
             worst: [0.0; 3],
         }
     }
 
     /// The monitor a body's runs use: with the spin rule against `first_frequency` unless the
-    /// body was generated with geometric stiffening.
+    /// body was generated with geometric stiffening, and the rate ratio's floor at
+    /// `first_frequency` unless the thresholds give one.
     pub fn for_body(thresholds: ValidityThresholds, info: &crate::BodyInfo) -> Self {
+        let elastic = (info.first_frequency.is_finite() && info.first_frequency > 0.0)
+            .then_some(info.first_frequency);
         Self {
             spin_frequency: (!info.stiffening).then_some(info.first_frequency),
+            rate_floor: thresholds
+                .omega_ref
+                .or(elastic)
+                .unwrap_or(BODILESS_RATE_FLOOR),
             ..Self::new(thresholds)
         }
+    }
+
+    /// The rate ratio of `s`: `|ω1| / max(|ω0|, floor)`.
+    fn rate_ratio(&self, s: &ValiditySample) -> f64 {
+        s.omega1 / s.omega0.max(self.rate_floor)
     }
 
     fn report(&mut self, v: Violation) -> Option<Violation> {
@@ -309,22 +338,14 @@ impl ValidityMonitor {
             ),
             (ValidityReason::Slope, s.slope, th.slope),
         ];
-        measured.push((
-            ValidityReason::RateRatio,
-            s.omega1 / s.omega0.max(th.omega_ref),
-            th.rate_ratio,
-        ));
+        measured.push((ValidityReason::RateRatio, self.rate_ratio(s), th.rate_ratio));
         if th.action != ValidityAction::Relinearise {
             measured.push((ValidityReason::Rotation, s.rotation1, th.rotation));
         }
         if let Some(w1) = self.spin_frequency {
             measured.push((ValidityReason::Spin, (s.omega0 / w1).powi(2), th.spin_ratio));
         }
-        let worst = [
-            s.omega1 / s.omega0.max(th.omega_ref),
-            s.rotation1,
-            s.deflection_ratio,
-        ];
+        let worst = [self.rate_ratio(s), s.rotation1, s.deflection_ratio];
         for (w, v) in self.worst.iter_mut().zip(worst) {
             // NaN counts as a violation: an invalid state is never silently valid.
             *w = if v.is_nan() { f64::NAN } else { w.max(v) };
@@ -425,5 +446,58 @@ mod tests {
             ..ok
         };
         assert!(m.observe(0.0, &rest).is_empty());
+    }
+
+    /// A body starting from rest: `|ω0|` and `|ω1|` both start at zero, and `|ω1|` is large
+    /// against `|ω0|` while both are tiny. Against the body's first elastic frequency the
+    /// ratio is what it is: silent at `4.4e-4` rad/s (the tutorial arm's first output, which
+    /// the fixed 1e-3 rad/s floor alarmed at 0.44), a crossing at a tenth of the frequency.
+    #[test]
+    fn the_rate_ratio_is_defined_from_rest() {
+        let info = crate::BodyInfo {
+            name: "arm",
+            base: "arm",
+            declared: "Arm",
+            source: "arm.body",
+            motion: crate::MotionKind::Planar,
+            n_modes: 0,
+            rigid_coordinates: 3,
+            rigid_velocities: 3,
+            coordinates: &[],
+            velocities: &[],
+            loads: &[],
+            length: 1.5,
+            stations: &[],
+            mode_shapes: &[],
+            tip_modes: &[],
+            mode_slopes: &[],
+            first_frequency: 8.642,
+            stiffening: true,
+        };
+        let start = ValiditySample {
+            omega0: 3.0e-5,
+            omega1: 4.4e-4,
+            rotation1: 1e-7,
+            deflection_ratio: 1e-6,
+            slope: 1e-6,
+        };
+        let mut m = ValidityMonitor::for_body(ValidityThresholds::default(), &info);
+        assert!(m.observe(0.01, &start).is_empty());
+        assert!((m.worst()[0] - 4.4e-4 / 8.642).abs() < 1e-15);
+        let fast = ValiditySample {
+            omega1: 0.9,
+            ..start
+        };
+        let v = m.observe(0.02, &fast);
+        assert_eq!(v.len(), 1);
+        assert_eq!(v[0].reason, ValidityReason::RateRatio);
+        assert!((v[0].value - 0.9 / 8.642).abs() < 1e-15);
+        // A floor the scene gives wins: the old 1e-3 rad/s alarms at the first output.
+        let own = ValidityThresholds {
+            omega_ref: Some(1e-3),
+            ..ValidityThresholds::default()
+        };
+        let mut m = ValidityMonitor::for_body(own, &info);
+        assert_eq!(m.observe(0.01, &start)[0].reason, ValidityReason::RateRatio);
     }
 }

@@ -45,13 +45,13 @@ use crate::exponential::ExpRk4;
 use crate::implicit::GeneralizedAlpha;
 use crate::loads::{LoadProfile, LoadSet, num};
 use crate::monitor::ValidityThresholds;
-use crate::ode::{Dopri5, IntegrateError, Integrator, OdeSystem, Outcome, Rk4};
+use crate::ode::{AnySolver, Dopri5, IntegrateError, Integrator, OdeSystem, Rk4};
 use crate::prescribed::{AngleLaw, Prescription};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::fmt;
-use std::ops::{ControlFlow, Range};
+use std::ops::Range;
 use std::sync::Arc;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -140,34 +140,35 @@ impl IntegratorSpec {
     }
 }
 
-/// The scene's integrator runs directly: `scene.integrator.integrate(&mut ode, …)`.
+/// The scene's integrator runs directly: `scene.integrator.integrate(&mut ode, …)`, or is
+/// stepped: `scene.integrator.solver(ode, t0, z0, t_stop)`.
 impl Integrator for IntegratorSpec {
-    fn integrate<const N: usize, S, O>(
+    type Solver<const N: usize, S: OdeSystem<N>> = AnySolver<N, S>;
+
+    fn solver<const N: usize, S: OdeSystem<N>>(
         &self,
-        sys: &mut S,
+        sys: S,
         t0: f64,
         y0: SVector<f64, N>,
-        t_out: &[f64],
-        observer: O,
-    ) -> Result<Outcome<N>, IntegrateError>
-    where
-        S: OdeSystem<N>,
-        O: FnMut(f64, &SVector<f64, N>) -> ControlFlow<()>,
-    {
-        match *self {
-            Self::Dopri5 { .. } => self
-                .dopri5()
-                .expect("a Dopri5 spec")
-                .integrate(sys, t0, y0, t_out, observer),
-            Self::Rk4 { step } => Rk4::new(step).integrate(sys, t0, y0, t_out, observer),
-            Self::ExpRk4 { step } => ExpRk4::new(step).integrate(sys, t0, y0, t_out, observer),
-            Self::Trapezoidal { step } => {
-                GeneralizedAlpha::trapezoidal(step).integrate(sys, t0, y0, t_out, observer)
+        t_stop: f64,
+    ) -> Result<AnySolver<N, S>, IntegrateError> {
+        Ok(match *self {
+            Self::Dopri5 { .. } => AnySolver::Dopri5(
+                self.dopri5()
+                    .expect("a Dopri5 spec")
+                    .solver(sys, t0, y0, t_stop)?,
+            ),
+            Self::Rk4 { step } => AnySolver::Rk4(Rk4::new(step).solver(sys, t0, y0, t_stop)?),
+            Self::ExpRk4 { step } => {
+                AnySolver::ExpRk4(ExpRk4::new(step).solver(sys, t0, y0, t_stop)?)
             }
-            Self::GeneralizedAlpha { step, rho_inf } => {
-                GeneralizedAlpha::new(step, rho_inf).integrate(sys, t0, y0, t_out, observer)
-            }
-        }
+            Self::Trapezoidal { step } => AnySolver::GeneralizedAlpha(
+                GeneralizedAlpha::trapezoidal(step).solver(sys, t0, y0, t_stop)?,
+            ),
+            Self::GeneralizedAlpha { step, rho_inf } => AnySolver::GeneralizedAlpha(
+                GeneralizedAlpha::new(step, rho_inf).solver(sys, t0, y0, t_stop)?,
+            ),
+        })
     }
 }
 
@@ -971,9 +972,11 @@ impl Scene {
             }
             Some(AngleLaw::Fixed) | None => {}
         }
+        if let Some(floor) = v.omega_ref {
+            positive("validity.omega_ref", floor, "a rate in rad/s")?;
+        }
         for (key, x) in [
             ("validity.rate_ratio", v.rate_ratio),
-            ("validity.omega_ref", v.omega_ref),
             ("validity.rotation", v.rotation),
             ("validity.deflection_ratio", v.deflection_ratio),
             ("validity.slope", v.slope),

@@ -218,13 +218,30 @@ impl Watch {
         }
     }
 
-    fn sizes(&mut self, t: f64, s: &ValiditySample) -> ControlFlow<()> {
+    /// Whether the monitors run at all (`[validity] action = "off"` turns them off).
+    fn on(&self) -> bool {
+        self.monitor.thresholds.action != ValidityAction::Off
+    }
+
+    /// The size measures at an output time, evaluated only if the monitors run.
+    fn sample(&self, measure: impl FnOnce() -> ValiditySample) -> Option<ValiditySample> {
+        self.on().then(measure)
+    }
+
+    /// Checks the size measures `s` at `t`, if there are any.
+    fn sizes(&mut self, t: f64, s: Option<&ValiditySample>) -> ControlFlow<()> {
+        let Some(s) = s else {
+            return ControlFlow::Continue(());
+        };
         let new = self.monitor.observe(t, s);
         self.act(new)
     }
 
-    /// Whether a spectrum is due at `t` (and schedule the next).
+    /// Whether a spectrum is due at `t` (and schedule the next); never with the monitors off.
     fn spectrum_due(&mut self, t: f64) -> bool {
+        if !self.on() {
+            return false;
+        }
         let dt = self.monitor.thresholds.spectral_interval;
         if t + 1e-9 * dt < self.next_spectrum {
             return false;
@@ -383,7 +400,8 @@ where
     let z0 = FullOde::<M, LoadSet, NY, NX, N>::state(&y, &x);
     let result = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
         let (y, x) = z.as_slice().split_at(NY);
-        if watch.sizes(t, &full_sample(info, y, x)).is_break() {
+        let sample = watch.sample(|| full_sample(info, y, x));
+        if watch.sizes(t, sample.as_ref()).is_break() {
             return ControlFlow::Break(());
         }
         observer(&Observation {
@@ -683,8 +701,8 @@ where
         let record = |t: f64, z: &SVector<f64, N>| {
             let state = P::<B, NY0, NX0, NY1, NX1, N>::parts(z);
             let (y0, x0, y1, x1) = &state;
-            let validity = body.validity(y0, x0, y1, x1);
-            if watch.sizes(t, &validity).is_break() {
+            let validity = watch.sample(|| body.validity(y0, x0, y1, x1));
+            if watch.sizes(t, validity.as_ref()).is_break() {
                 return ControlFlow::Break(());
             }
             if watch.spectrum_due(t) {
@@ -695,11 +713,11 @@ where
                     return ControlFlow::Break(());
                 }
             }
-            let flow = observe_total(&body, t, (y0, x0, y1, x1), Some(validity), observer);
+            let flow = observe_total(&body, t, (y0, x0, y1, x1), validity, observer);
             if flow.is_continue()
                 && relinearising
                 && t > t0
-                && policy.restart_reason(&validity).is_some()
+                && validity.is_some_and(|v| policy.restart_reason(&v).is_some())
             {
                 restart = Some((t, state));
                 return ControlFlow::Break(());
@@ -803,8 +821,8 @@ where
     let result = spec.integrate(&mut ode, 0.0, z0, run.t_out, |t, z| {
         match probe.observed(t, z) {
             Ok((y, x, r)) => {
-                let sample = full_sample(info, y.as_slice(), x.as_slice());
-                if watch.sizes(t, &sample).is_break() {
+                let sample = watch.sample(|| full_sample(info, y.as_slice(), x.as_slice()));
+                if watch.sizes(t, sample.as_ref()).is_break() {
                     return ControlFlow::Break(());
                 }
                 observer(&Observation {
@@ -891,8 +909,8 @@ where
         match probe.eval(t, z, true) {
             Ok(e) => {
                 let (y0, x0, y1, x1) = &e.state;
-                let validity = body.validity(y0, x0, y1, x1);
-                if watch.sizes(t, &validity).is_break() {
+                let validity = watch.sample(|| body.validity(y0, x0, y1, x1));
+                if watch.sizes(t, validity.as_ref()).is_break() {
                     return ControlFlow::Break(());
                 }
                 if watch.spectrum_due(t)
@@ -908,7 +926,7 @@ where
                     t,
                     y: y.as_slice(),
                     x: x.as_slice(),
-                    validity: Some(validity),
+                    validity,
                     reactions: Some(&e.reactions),
                 })
             }

@@ -46,6 +46,7 @@ use estimate::{
 };
 use quasiflex_runtime::{
     Body, IntegratorSpec, ModelKind, MotionKind, Observation, Registry, Scene, Scheme,
+    ValidityAction,
 };
 use std::path::PathBuf;
 use std::time::Instant;
@@ -450,6 +451,10 @@ pub fn run(registry: &Registry, args: &PlanArgs) -> anyhow::Result<()> {
     }
     scene.initial.q.clear();
     scene.initial.p.clear();
+    // The perturbation model's own error is estimated from the size monitors' measures.
+    if scene.validity.action == ValidityAction::Off {
+        scene.validity.action = ValidityAction::Warn;
+    }
     // The declaration's unstiffened module and its stiffened twin, whichever the scene names.
     let plain = registry
         .get(&scene.body)

@@ -4,6 +4,7 @@
 
 use super::*;
 use nalgebra::{Vector1, Vector2};
+use std::ops::ControlFlow;
 
 /// The pendulum `θ̈ = −sin θ`, with its Jacobian or without.
 struct Pendulum {

@@ -1,6 +1,10 @@
-//! Hand-written reference equations for the planar free beam (THEORY section 5) and
-//! independent witnesses for them. Nothing here is generated; it is the oracle the
-//! generated code is checked against.
+//! quasiflex-witnesses: hand-written reference equations for the planar free beam (THEORY
+//! section 5) and independent witnesses for them. Nothing here is generated; it is the oracle
+//! the generated code is checked against, and it is its own crate so that `quasiflex check`
+//! (and a user's crate, which links the command line) needs none of the shipped bodies.
+//!
+//! Must not touch: the generator (`quasiflex-codegen`, a test-only dependency for its
+//! quadrature) or the runtime; a witness that used either would no longer be independent.
 //!
 //! * [`planar_beam`] — the correct zero- and first-order equations (S4)–(S8), the load
 //!   residual `d_q` (5.3) and the exact nonlinear equations (S2), (S3).
@@ -34,6 +38,9 @@
 //! value; a wrong or extra factor (θ̇0 for θ̈0, an extra `S_o`, θ̈1 for θ̈0θ1) changes the key,
 //! so it shows as one term missing and one term extra. `(K − θ̇0²M)q` is two terms,
 //! `K*q` and `dtheta0^2*M*q`.
+
+// The witnesses' fields and rows are named after THEORY's symbols.
+#![allow(missing_docs)]
 
 pub mod corotational;
 pub mod dalembert;

@@ -548,7 +548,7 @@ mod tests {
             let mut loads = PlanarLoads::zero(3);
             (loads.fx1, loads.fy1, loads.mo1) = (l1[0], l1[1], l1[2]);
             (loads.q0, loads.q1) = (l0[3..].to_vec(), l1[3..].to_vec());
-            let live = |t: &[crate::hand::Term]| {
+            let live = |t: &[crate::Term]| {
                 let mut v: Vec<String> = t
                     .iter()
                     .filter(|t| t.value.abs() > 1e-13)

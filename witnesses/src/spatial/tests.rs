@@ -1,6 +1,6 @@
 use super::*;
-use crate::hand::dalembert::{self, lumped_beam};
-use crate::hand::testutil::Rng;
+use crate::dalembert::{self, lumped_beam};
+use crate::testutil::Rng;
 use quasiflex_codegen::quadrature::GaussLegendre;
 
 const PI: f64 = std::f64::consts::PI;
@@ -338,7 +338,7 @@ fn residual_equals_hamel_equations_of_the_point_energy() {
 fn planar_restriction_equals_planar_dalembert() {
     let modes = |x: f64| vec![x * x, x * x * x, x.powi(4)];
     let pts = lumped_beam(12, 0.0, 1.0, 1.0, modes);
-    let k = crate::hand::PlanarBeamData::theory_7_5().k;
+    let k = crate::PlanarBeamData::theory_7_5().k;
     // Inertial force along (fx, fy) at station xp, and gravity (gx, gy), both in plane.
     let xp = 0.7;
     let (fdir, gdir) = ([0.6, -0.8], [0.0, -1.0]);
