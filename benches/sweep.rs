@@ -1,5 +1,5 @@
 //! `quasiflex sweep` on one and on two worker threads, so that the speed-up reads from one run
-//! (issue 13: at least 1.8× on 2 cores). `slew_16x3` is the issue's grid: `scenes/slew.toml`
+//! (the target: at least 1.8× on 2 cores). `slew_16x3` is the reference grid: `scenes/slew.toml`
 //! with 16 torque amplitudes × 2, 4 and 8 modes (48 runs of a few ms each); `slew_64x3` has 64
 //! amplitudes, so that the last case to finish (the tail a second thread cannot share) is a
 //! smaller part of the run. Each sample builds the thread pool and runs every case, as

@@ -1,5 +1,5 @@
 #!/bin/bash
-# The README's plan table: one row per (scene, target, tol): the plan, verified, against the chart's cheapest within tol.
+# The planner's table (docs/guide/results.md): one row per (scene, target, tol): the plan, verified, against the chart's cheapest within tol.
 # Needs the charts in docs/ (quasiflex chart SCENE --out docs/C) and a release build.
 echo "| scene | tolerance | choice | verified error (tip, attitude) | wall | the chart's cheapest within it | its wall, same run | plan / chart | planning |"
 echo "|---|---|---|---|---:|---|---:|---:|---:|"

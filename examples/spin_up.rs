@@ -1,4 +1,4 @@
-//! The spin-up benchmark's table and chart for the README (issue 11): the tip deflection of
+//! The spin-up benchmark's table and chart for the results page: the tip deflection of
 //! `bodies/spin_arm.body` under the prescribed hub law of `scenes/spinup_{4,6,10}.toml`, with
 //! and without geometric stiffening, against the co-rotational finite-element witness.
 //!

@@ -1,7 +1,7 @@
 //! `quasiflex check [BODY]`: the three witnesses of the paper's planar example side by side.
 //!
 //! At random states it evaluates the generated equations (the generator's symbolic result
-//! and, for shipped bodies, the compiled functions), the hand-derived equations of THEORY 5
+//! and, for shipped bodies, the compiled functions), the hand-derived equations of theory §5
 //! and the equations as printed in the paper, and reports per equation (17)–(23): generated
 //! versus hand (agree or differ, largest difference relative to the size of the terms), and
 //! printed versus derived, naming each printed term that is missing, extra or of the wrong
@@ -90,7 +90,7 @@ pub fn point_loads(body: &BodyIntegrals) -> Vec<PointLoad> {
         .collect()
 }
 
-/// The hand derivation's view of the body integrals (THEORY S1).
+/// The hand derivation's view of the body integrals (theory (S1).
 pub fn data_of(b: &BodyIntegrals) -> PlanarBeamData {
     PlanarBeamData {
         m: b.m,
@@ -239,7 +239,7 @@ pub fn check(
         states
     ));
     text.push_str("generated = the generator's derived equations (symbolic) and the compiled generated code;\n");
-    text.push_str("hand = THEORY 5.4 written by hand; printed = the paper as printed. Differences are relative\n");
+    text.push_str("hand = theory §5.4 written by hand; printed = the paper as printed. Differences are relative\n");
     text.push_str("to the sum of the magnitudes of the equation's terms.\n\n");
     text.push_str(&format!(
         "{:<6}{:<42}{}\n",

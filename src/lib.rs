@@ -18,6 +18,8 @@
 //! shipped bodies (`quasiflex-bodies`) are linked only into this package's own binary (the
 //! default feature `shipped-bodies`); a crate of one's own depends on this one with
 //! `default-features = false` and compiles none of them.
+//!
+//! `theory §x.y` and `theory (label)` in this crate cite `docs/theory.md`.
 
 pub mod chart;
 pub mod check;

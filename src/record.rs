@@ -121,7 +121,7 @@ pub struct Summary {
     pub max_change: [f64; 3],
     /// With prescribed motion: the drive's work (J) and the energy change at the end (J).
     pub drive: Option<(f64, f64)>,
-    /// First time `|tip|` exceeded a tenth of the body's length `ℓ`, s (THEORY 6.2's scale).
+    /// First time `|tip|` exceeded a tenth of the body's length `ℓ`, s (theory §6.2's scale).
     pub tip_past_tenth: Option<f64>,
 }
 

@@ -2,9 +2,9 @@
 //!
 //! The scene names a body of the registry, the model (`rigid`, `perturbation`, `full`) and the
 //! integrator. Every model's output is written in the full model's coordinates (the
-//! perturbation solution reconstructed as `z0 + z1`, THEORY P12; the rigid one with zero
+//! perturbation solution reconstructed as `z0 + z1`, theory (P12); the rigid one with zero
 //! deformation), so energy and momentum are always the exact functions of the full model
-//! (THEORY 7.3). The CSV is written only after the run succeeded, through a temporary file and
+//! (theory §7.3). The CSV is written only after the run succeeded, through a temporary file and
 //! a rename, so a failed run never leaves a half-written file.
 
 use crate::record::{Recorder, Sink};
@@ -173,7 +173,7 @@ pub struct Simulation {
     pub stats: Stats,
     /// Everything to tell the user: ignored input, then each validity crossing once.
     pub warnings: Vec<String>,
-    /// The validity crossings (THEORY 6.1–6.2), each reason once at its first time.
+    /// The validity crossings (theory §6.1–6.2), each reason once at its first time.
     pub violations: Vec<Violation>,
     /// Times of the re-linearisations of a relinearising perturbation run, s.
     pub restarts: Vec<f64>,

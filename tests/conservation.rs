@@ -1,4 +1,4 @@
-//! THEORY 7.1: the free full model conserves energy, linear momentum and angular momentum about
+//! theory §7.1: the free full model conserves energy, linear momentum and angular momentum about
 //! the inertial origin. Spinning, translating, initially deflected, 10 s, rtol 1e-10.
 mod common;
 

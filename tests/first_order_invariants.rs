@@ -1,4 +1,4 @@
-//! THEORY 7.3 (C2): the first-order momenta P_I1 and H_O1 are exact invariants of the free
+//! theory §7.3 (C2): the first-order momenta P_I1 and H_O1 are exact invariants of the free
 //! first-order system (P7) + (P11), despite the forcing d, which acts on the elastic rows only.
 //! An independent check of the generated first-order equations in quasi-coordinates: the
 //! invariants are the generator's linearisation of the full model's momenta, the dynamics are

@@ -1,5 +1,5 @@
 //! Three witnesses of the paper's planar example: the generated equations (compiled, and the
-//! generator's symbolic result for other mode counts), the hand-derived equations of THEORY 5
+//! generator's symbolic result for other mode counts), the hand-derived equations of theory §5
 //! (`hand::planar_beam`) and, in `check`, the equations as printed. Here: generated = hand, to
 //! 1e-12 relative to the size of the terms, at 1000 random states, with loads.
 

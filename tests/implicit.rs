@@ -1,4 +1,4 @@
-//! The implicit schemes on the generated full model (issue 11, item 5):
+//! The implicit schemes on the generated full model :
 //!
 //! - explicit RK4 on the undamped beam becomes unstable at `h ω_max = 2√2` (bisection, n = 4
 //!   and n = 16, `ω_max` from the generalised eigenvalues of the generated `K` and `M`), while

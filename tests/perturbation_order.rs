@@ -1,4 +1,4 @@
-//! Order of the perturbation method (THEORY 6.2): the reconstructed solution `z0 + z1` (P12)
+//! Order of the perturbation method (theory §6.2): the reconstructed solution `z0 + z1` (P12)
 //! differs from the full model by `O(k²)` when the first-order motion is scaled by `k`.
 //!
 //! Measured (`cargo test --release --test perturbation_order -- --nocapture`), errors are
@@ -83,7 +83,7 @@ fn bang(amplitude: f64) -> LoadProfile {
 
 /// Free spin at 1 rad/s (first elastic frequency ≈ 90 rad/s) with the deflection `q0 e_1`
 /// scaled by k. The rigid part spins about the mass centre (a relative equilibrium, d = 0);
-/// the deflection goes to the first-order problem (THEORY 4.6).
+/// the deflection goes to the first-order problem (theory §4.6).
 #[test]
 fn spin_mass_centre_is_second_order() {
     let e = errors(

@@ -123,7 +123,7 @@ fn spacecraft_slew_plans_the_perturbation_model_with_few_modes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
-/// The other choices of the README's table: a loose tolerance or a rigid-body measure needs no
+/// The other choices of the planner's table (docs/guide/results.md): a loose tolerance or a rigid-body measure needs no
 /// elastic model at all; the spacecraft's attitude to 1 µrad needs its fewest coordinates; the
 /// spin-up's prescribed attitude its fewest modes (still stiffened).
 #[test]

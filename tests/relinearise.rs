@@ -1,4 +1,4 @@
-//! Re-linearisation (THEORY 6.2) on `scenes/thrust_swing.toml`: the plain perturbation's
+//! Re-linearisation (theory §6.2) on `scenes/thrust_swing.toml`: the plain perturbation's
 //! attitude error against the full model grows secularly (θ1 grows with the swing's period
 //! change and the thrust direction is linearised in it); restarting the zero-order motion
 //! whenever |θ1| passes 0.01 rad cuts the error at the end by more than 10.

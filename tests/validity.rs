@@ -1,4 +1,4 @@
-//! The validity monitors on real runs (THEORY 6.1–6.2): the spectral monitor's growth rate
+//! The validity monitors on real runs (theory §6.1–6.2): the spectral monitor's growth rate
 //! against the fitted growth of actual runs, and the messages of a slew driven far beyond the
 //! linear deformation field, for the full and the perturbation model.
 
@@ -41,7 +41,7 @@ fn log_slope(points: &[(f64, f64)]) -> f64 {
     num / den
 }
 
-/// THEORY 6.1: the mass-centre beam spinning freely at Ω = 100 rad/s, above its first
+/// theory §6.1: the mass-centre beam spinning freely at Ω = 100 rad/s, above its first
 /// free–free frequency (≈ 90 rad/s): without geometric stiffening the first mode diverges at
 /// `√(Ω² − ω1²)`. The spectral monitor's growth rate (eigenvalues of the frozen first-order
 /// system, rigid ones excluded by their eigenvectors) equals the exponential growth fitted to
@@ -141,7 +141,7 @@ fn spectral_monitor_is_silent_below_the_first_frequency() {
     assert!(sim.violations.is_empty(), "{:?}", sim.violations);
 }
 
-/// The shipped slew with the torque raised to 5e4 N m on the 16-mode beam (issue 11): `model`
+/// The shipped slew with the torque raised to 5e4 N m on the 16-mode beam: `model`
 /// and its integrator, and the `[validity]` lines to append.
 fn hard_slew(model: &str, validity: &str) -> Scene {
     let shipped =

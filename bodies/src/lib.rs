@@ -5,6 +5,8 @@
 //! and the runtime glue, and `REGISTRY` lists them all), and, as `hand`, the witnesses
 //! they are checked against (the `quasiflex-witnesses` crate, re-exported). It must not contain generated code in git,
 //! per-body code outside the `.body` files, nor physics that the generator should derive.
+//!
+//! `theory §x.y` and `theory (label)` in this crate cite `docs/theory.md`.
 
 #![deny(missing_docs)]
 

@@ -1,4 +1,4 @@
-//! THEORY 7.4's oracle for the generated first-order blocks: they are the Jacobians of the
+//! theory §7.4's oracle for the generated first-order blocks: they are the Jacobians of the
 //! full model's residual `E(y, x, ẋ) = M(y) ẋ − f(y, x, u)` at the zero-order motion
 //! (q = p = ṗ = 0), here by central finite differences of the compiled full model; and the
 //! first-order forcing is `d = −E(z0)` (elastic rows).

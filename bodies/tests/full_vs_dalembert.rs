@@ -48,7 +48,7 @@ fn generalised_forces(b: &BodyIntegrals, g: &[f64], u: &[f64]) -> Vec<f64> {
                     ForceDir::BodyY => [-s * u, c * u],
                     ForceDir::BodyZ | ForceDir::InertialZ => unreachable!("out of the plane"),
                 };
-                // ∂R_P/∂R = I, ∂R_P/∂θ = C E s, ∂R_P/∂q_j = C e_y φ_j (THEORY 3.2 virtual work).
+                // ∂R_P/∂R = I, ∂R_P/∂θ = C E s, ∂R_P/∂q_j = C e_y φ_j (theory §3.2 virtual work).
                 let w: f64 = phi.iter().zip(&g[3..]).map(|(a, b)| a * b).sum();
                 let mut dr = vec![[1.0, 0.0], [0.0, 1.0], [-s * x - c * w, c * x - s * w]];
                 dr.extend(phi.iter().map(|ph| [-s * ph, c * ph]));

@@ -1,5 +1,5 @@
 //! The generated runtime glue of the shipped bodies: the registry, the split and
-//! reconstruction of THEORY 4.6, the two coordinate forms' energy and momentum, and the
+//! reconstruction of theory §4.6, the two coordinate forms' energy and momentum, and the
 //! tabulated mode shapes against the generator's own quadrature points.
 
 use nalgebra::SVector;

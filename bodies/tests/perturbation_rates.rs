@@ -1,4 +1,4 @@
-//! The fused `perturbation_rates` (one generated function for both orders, THEORY 4.10) against
+//! The fused `perturbation_rates` (one generated function for both orders, theory §4.10) against
 //! the same right-hand side composed from the separately generated zero-order and first-order
 //! functions, with the zero-order mass matrix solved here at run time. Random rigid motions,
 //! first-order states and loads; the end-origin body has rigid–elastic coupling, so its

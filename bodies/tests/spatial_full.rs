@@ -2,7 +2,7 @@
 //! d'Alembert's principle summed over the appendages' quadrature points, the sections' rotary
 //! inertia and the hub (`hand::spatial`, no Lagrangian, no body integrals), at random states,
 //! with every kind of load; and the first-order matrices against finite-difference Jacobians
-//! of the full model about the zero-order motion (THEORY 4.7).
+//! of the full model about the zero-order motion (theory §4.7).
 
 use nalgebra::{SMatrix, SVector};
 use quasiflex_bodies::hand::spatial::{self as witness, Load, MassPoint, RigidPart, RotaryElement};
@@ -173,7 +173,7 @@ macro_rules! full_vs_witness {
     }};
 }
 
-/// Full model = 3-D d'Alembert over the same quadrature points, to 1e-11 (issue 12), on the
+/// Full model = 3-D d'Alembert over the same quadrature points, to 1e-11, on the
 /// spacecraft and its offset variant (S ≠ 0, Φ̄ ≠ 0, four kinds of load).
 #[test]
 fn full_model_equals_dalembert() {

@@ -142,7 +142,7 @@ fn axisymmetric_precession_matches_the_closed_form() {
 
 /// The arm declared in space and in the plane, a sine-pulse torque about z from rest, full
 /// models: the same attitude and y-bending to 1e-10, and the out-of-plane coordinates stay
-/// zero (issue 12: planar is the spatial case with the out-of-plane rates at zero).
+/// zero (planar is the spatial case with the out-of-plane rates at zero).
 #[test]
 fn z_slew_of_the_spatial_arm_equals_the_planar_arm() {
     let mut sc = scene("torque_free");
@@ -196,7 +196,7 @@ fn z_slew_of_the_spatial_arm_equals_the_planar_arm() {
 /// The first-order matrices of the offset spacecraft (S ≠ 0, Φ̄ ≠ 0, all four load kinds) are
 /// the Jacobians of the full residual `E = M(y) ẋ − f(y, x, u)` at the zero-order motion, taken
 /// by central differences along `(R1, π1, q1)` (the attitude as `e0 ⊗ exp(π1/2)`), `x1` and
-/// `ẋ1`, to 1e-7 relative at random states (issue 12); the zero order is the full model at
+/// `ẋ1`, to 1e-7 relative at random states; the zero order is the full model at
 /// `q = p = 0`, and `d` is minus the elastic residual there.
 #[test]
 fn first_order_matrices_are_jacobians_of_the_full_model() {
@@ -348,7 +348,7 @@ fn first_order_matrices_are_jacobians_of_the_full_model() {
 
 /// The free spacecraft with its right tip deflected 2 cm along z (`scenes/free_flex.toml`):
 /// the full model keeps energy, linear and angular momentum to 1e-8; the perturbation model
-/// approaches it as the deflection ε is scaled down, at the order reported (THEORY: O(ε²)).
+/// approaches it as the deflection ε is scaled down, at the order reported (theory: O(ε²)).
 #[test]
 fn free_flex_invariants_and_perturbation_order() {
     let sc = scene("free_flex");
@@ -415,7 +415,7 @@ fn growth(trace: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
 }
 
 /// Spin about the intermediate axis (`scenes/tumble.toml`): the rigid composite's transverse
-/// rate grows at THEORY 6.3's `λ = ω √((I_y − I_x)(I_z − I_y)/(I_x I_z))` (fitted over the linear
+/// rate grows at theory §6.3's `λ = ω √((I_y − I_x)(I_z − I_y)/(I_x I_z))` (fitted over the linear
 /// phase, within 1 %); the frozen-coefficient spectrum of the first-order system about the
 /// steady spin gives the flexible body's rate, which the full model's fitted growth matches
 /// within 1 %.
@@ -497,7 +497,7 @@ fn tumble_grows_at_the_rigid_and_the_flexible_rates() {
 
 /// The spacecraft's 30° slew (`scenes/spacecraft_slew.toml`), both models: the hub turns 30°
 /// within 2e-5 rad, the appendages' residual vibration after the pulse and the hub's pointing
-/// error are small, and the perturbation model follows the full one (figures in the README).
+/// error are small, and the perturbation model follows the full one (figures in docs/guide/results.md).
 #[test]
 fn spacecraft_slew_figures() {
     let sc = scene("spacecraft_slew");

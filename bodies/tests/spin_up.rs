@@ -129,7 +129,7 @@ fn without_stiffening_the_spin_up_diverges_at_the_closed_form_rate() {
         let h = tip_history(rate, "spin_arm", false, ModelKind::Perturbation);
         let t1 = h.iter().find(|s| s.1.abs() > 1.0).map(|s| s.0).unwrap();
         first_metre.push(t1);
-        // The full model carries the same defect (THEORY 6.1): the same history.
+        // The full model carries the same defect (theory §6.1): the same history.
         let full = tip_history(rate, "spin_arm", false, ModelKind::Full);
         let tf = full.iter().find(|s| s.1.abs() > 1.0).map(|s| s.0).unwrap();
         assert!(
@@ -137,7 +137,7 @@ fn without_stiffening_the_spin_up_diverges_at_the_closed_form_rate() {
             "Ω_s = {rate}: full model {tf} s vs {t1} s"
         );
     }
-    // The README's table: first |tip| > 1 m.
+    // The results page's table (docs/guide/results.md): first |tip| > 1 m.
     for (t, want) in first_metre.iter().zip([9.83, 6.78, 4.95]) {
         assert!(
             (t - want).abs() < 0.011,
@@ -155,7 +155,7 @@ fn without_stiffening_the_spin_up_diverges_at_the_closed_form_rate() {
     );
 }
 
-/// The monitors of the model without stiffening: the spin rule (THEORY 6.1, Ω²/ω1²) warns
+/// The monitors of the model without stiffening: the spin rule (theory §6.1, Ω²/ω1²) warns
 /// before the tip passes 1 m, and once the spin passes ω1 the spectral monitor reports the
 /// divergence; after T_s its growth rate (the frozen first-order system of the free rows at
 /// the steady spin, what the monitor samples) equals the run's fitted growth within 1 %. The

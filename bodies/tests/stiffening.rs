@@ -1,4 +1,4 @@
-//! Geometric stiffening (THEORY 6.1, G1, S9) on the spin-up beam, against integrals computed
+//! Geometric stiffening (theory §6.1, G1, S9) on the spin-up beam, against integrals computed
 //! here by quadrature of the mode shapes, independently of the foreshortening tables and the
 //! derivation: the stiffened first-order stiffness about a steady spin Ω is
 //! `K − Ω² M_qq + Ω² K_G^spin`, `K_G^spin = ∫ ½ μ (L² − x²) Φ'ᵀΦ' dx` (S9); about a frame

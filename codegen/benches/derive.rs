@@ -11,7 +11,7 @@
 //! of the integrals, derivation of both forms with the perturbation split, emission);
 //! `generate_spacecraft` the same for the spatial spacecraft.
 //!
-//! Before divan runs, `main` builds every n once, checks the derived equations against THEORY
+//! Before divan runs, `main` builds every n once, checks the derived equations against theory
 //! (S2) and (T3) numerically, and prints the emitted operation count and a per-phase time split.
 
 use divan::Bencher;
@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 
 const MODES: [usize; 7] = [1, 2, 4, 8, 16, 32, 64];
 
-/// Numeric stand-ins for the body integrals: the uniform beam of THEORY 7.5 (`L = ρA = EI = 1`,
+/// Numeric stand-ins for the body integrals: the uniform beam of theory §7.5 (`L = ρA = EI = 1`,
 /// origin at the end `x = 0`, `φ_i = x^(i+1)`, i = 1..n), continued to any n. Only their role as
 /// named constants matters for the benchmark; nothing is solved with them.
 struct Integrals {
@@ -178,7 +178,7 @@ fn derive_and_emit(n: usize, body: &Integrals) -> Built {
     let (vx, vy, omega, p) = (x[0], x[1], x[2], &x[3..]);
 
     // ---- kinetic and strain energy
-    // (T4) with the planar embedding of THEORY 5.1 (V = (Vx, Vy, 0), ω = ω e_z, Φ = e_y φ,
+    // (T4) with the planar embedding of theory §5.1 (V = (Vx, Vy, 0), ω = ω e_z, Φ = e_y φ,
     // r = X e_x): s̄ = (S_o, Φ̄q, 0), so V·(ω × s̄) = ω (S_o Vy − Vx Φ̄q); VᵀΦ̄p = Vy Φ̄p;
     // J_zz(q) = I_o + qᵀMq (J⁽¹⁾_i has no zz entry, J⁽²⁾_ij = M_ij diag(1, 0, 1));
     // Ĵ(q) = e_z Φ̃ (h_ij = 0). Hence
@@ -359,7 +359,7 @@ fn derive_and_emit(n: usize, body: &Integrals) -> Built {
     }
 }
 
-/// Checks the derived `M(q)` against the planar (T3) and `f` against THEORY (S2) at ẋ = 0, at
+/// Checks the derived `M(q)` against the planar (T3) and `f` against theory (S2) at ẋ = 0, at
 /// one pseudo-random state.
 fn check(b: &Built, body: &Integrals, n: usize) {
     let (a, cs, st) = (&b.arena, &b.consts, &b.states);
@@ -481,7 +481,7 @@ fn generate_planar_beam(bencher: Bencher, n: usize) {
     });
 }
 
-/// The spacecraft of issue 12 (18 elastic coordinates, spatial): the whole pipeline, whose
+/// The spacecraft (18 elastic coordinates, spatial): the whole pipeline, whose
 /// target is under 1 s. Few samples: one run takes most of a second.
 #[divan::bench(sample_count = 10, sample_size = 1)]
 fn generate_spacecraft(bencher: Bencher) {

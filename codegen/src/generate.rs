@@ -146,7 +146,7 @@ impl Ctx<'_> {
             )?;
             self.f(
                 &p("zero_elastic_load"),
-                &format!("Zero order ({what}): `d_q = Q0 − f_in`, the modal load of the rigid motion (THEORY P4)."),
+                &format!("Zero order ({what}): `d_q = Q0 − f_in`, the modal load of the rigid motion (theory (P4)."),
                 vec![y0.clone(), x0.clone(), xd0.clone(), u.clone()],
                 vec![Self::vecout("d", &form.zero.elastic_load)],
             )?;
@@ -196,7 +196,7 @@ impl Ctx<'_> {
             }
             self.f(
                 &p("first_kinematics"),
-                &format!("First order ({what}): `ẏ1`, the linearised kinematics (THEORY P11)."),
+                &format!("First order ({what}): `ẏ1`, the linearised kinematics (theory (P11)."),
                 vec![y0, x0, y1, x1],
                 vec![Self::vecout("ydot", &form.first.kinematics)],
             )?;
@@ -381,7 +381,7 @@ fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
         cx.f(
             &format!("kinetic_energy_{label}"),
             &format!(
-                "`T{label}`: the ε^{label} part of `T(z0 + ε z1)` with `q0 = p0 = 0` (THEORY 4.2)."
+                "`T{label}`: the ε^{label} part of `T(z0 + ε z1)` with `q0 = p0 = 0` (theory §4.2)."
             ),
             pert_args.clone(),
             vec![Ctx::scalar(e.energies.t[k])],
@@ -402,7 +402,7 @@ fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
     if first {
         cx.f(
             "momentum_1",
-            "First-order part of [`momentum`] about the zero-order motion (THEORY C2): for a free \
+            "First-order part of [`momentum`] about the zero-order motion (theory (C2): for a free \
          body, invariants of the first-order system.",
             pert_args,
             vec![Ctx::vecout("out", e.momentum_1)],
@@ -416,7 +416,7 @@ fn emit_energies(cx: &mut Ctx, e: &Energetics) -> Result<(), EmitError> {
         let (r1y, r1x) = rest.split_at(n1y);
         cx.f(
             "perturbation_rates",
-            "The perturbation model's whole right-hand side (THEORY 4.10): `ẏ0`, `ẋ0 = M0⁻¹ f0` \
+            "The perturbation model's whole right-hand side (theory §4.10): `ẏ0`, `ẋ0 = M0⁻¹ f0` \
              and `ẏ1`, `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` at that `ẋ0`, both constant mass matrices \
              factored when this file was generated, in one function so that the two orders \
              share their subexpressions.",

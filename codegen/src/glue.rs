@@ -1,5 +1,5 @@
 //! The runtime glue of a generated planar body: its model types and their trait impls, the
-//! driver type aliases with their concrete sizes, the split and reconstruction of THEORY 4.6,
+//! driver type aliases with their concrete sizes, the split and reconstruction of theory §4.6,
 //! the validity samples of 6.2, the stations and mode shapes for plots, and the
 //! `quasiflex_runtime::Body` impl (as text: this crate does not depend on the runtime).
 //!
@@ -33,7 +33,7 @@ pub struct Naming {
     pub type_name: String,
     /// The `.body` file as the build named it.
     pub source: String,
-    /// Whether the module carries geometric stiffening (THEORY 6.1).
+    /// Whether the module carries geometric stiffening (theory §6.1).
     pub stiffened: bool,
 }
 
@@ -72,7 +72,7 @@ pub fn mode_slopes(body: &BodyIntegrals) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// `√λ_min(K, M_qq)`, rad/s: the lowest elastic frequency with the rigid motion held (THEORY
+/// `√λ_min(K, M_qq)`, rad/s: the lowest elastic frequency with the rigid motion held (theory
 /// 6.1's `ω1` in mean axes; the cantilever frequency for a root frame). Cholesky `M = L Lᵀ`,
 /// then cyclic Jacobi on `L⁻¹ K L⁻ᵀ` (symmetric, at most `MAX_MODES` square: no library
 /// needed). NaN if `M_qq` is not positive definite (the integrals refuse such a body first).
@@ -206,7 +206,7 @@ pub fn emit_planar_glue(
         pub const COORDINATE_NAMES: [&str; #nq_l] = [#(#coords),*];
         /// Names of the full model's quasi-velocities `x`.
         pub const VELOCITY_NAMES: [&str; #nq_l] = [#(#vels),*];
-        /// Characteristic length `ℓ = √(12 I_c / m)` of the deflection ratio (THEORY 6.2), m.
+        /// Characteristic length `ℓ = √(12 I_c / m)` of the deflection ratio (theory §6.2), m.
         pub const LENGTH: f64 = #length;
         /// Body-frame stations along the line at which [`MODE_SHAPES`] are tabulated, m.
         pub const STATIONS: [f64; #st_l] = [#(#stations),*];
@@ -499,7 +499,7 @@ pub fn emit_planar_glue(
         }
     };
     let body_impls = quote! {
-        /// THEORY P12 and 4.6, planar: `R = R0 + R1`, `θ = θ0 + θ1`, `q = q1` (and the same for
+        /// theory (P12) and 4.6, planar: `R = R0 + R1`, `θ = θ0 + θ1`, `q = q1` (and the same for
         /// the velocities); the split sends the rigid part to zero order and starts the
         /// first-order rigid perturbations at zero.
         impl #rt::Reconstruct<3, 3, #nq_l, #nq_l, #nq_l, #nq_l> for #ty {

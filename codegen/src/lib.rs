@@ -6,6 +6,8 @@
 //! the runtime glue of each motion kind (`glue`), and the public build API (`Builder`), which
 //! also writes the registry of a build's bodies. It must not depend on the runtime crate nor do numerics at
 //! the generated model's run time: everything here runs at build time.
+//!
+//! `theory §x.y` and `theory (label)` in this crate cite `docs/theory.md`.
 
 pub mod body;
 mod builder;

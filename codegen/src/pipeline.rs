@@ -26,7 +26,7 @@ pub struct Source {
 }
 
 /// The declaration, parsed; `modes` is the mode count a variant sets (`None`: as declared),
-/// `stiffened` whether this variant carries geometric stiffening (THEORY 6.1).
+/// `stiffened` whether this variant carries geometric stiffening (theory §6.1).
 #[derive(Clone, Debug)]
 pub struct Parsed {
     pub source: Source,
@@ -35,7 +35,7 @@ pub struct Parsed {
     pub stiffened: bool,
 }
 
-/// With its body integrals (THEORY S1).
+/// With its body integrals (theory (S1).
 #[derive(Clone, Debug)]
 pub struct Integrated {
     pub parsed: Parsed,

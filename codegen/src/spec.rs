@@ -234,7 +234,7 @@ impl ForceDir {
 pub enum LoadKind {
     /// A couple about `axis`: on the body as a whole (`at: None`, no modal load), or applied at
     /// the material station `at`, where it also does work on the local rotation of the
-    /// element (THEORY 3.2: `Q_i = φ_i'(x_P) τ` for in-plane bending).
+    /// element (theory §3.2: `Q_i = φ_i'(x_P) τ` for in-plane bending).
     Torque { axis: Axis, at: Option<ScalarExpr> },
     /// A point force at the material station `at` (line coordinate); on a spatial body, of
     /// the appendage `on` (`force(body_z) at right(s = L)`).
@@ -289,7 +289,7 @@ pub struct BodySpec {
     /// truncation reference of the other mode counts).
     pub reference: Option<Reference>,
     /// `stiffening: geometric;`: every module is also generated with geometric stiffening
-    /// (THEORY 6.1), as `<module>_stiff`. Where the item is, when given.
+    /// (theory §6.1), as `<module>_stiff`. Where the item is, when given.
     pub stiffening: Option<SrcSpan>,
 }
 
@@ -329,7 +329,7 @@ pub struct Appendage {
     pub direction: (Axis, f64),
     pub line: LineDomain,
     pub mass_per_length: ScalarExpr,
-    /// Polar mass moment of the section about the line's axis, kg m (THEORY 2.5); required by
+    /// Polar mass moment of the section about the line's axis, kg m (theory §2.5); required by
     /// a torsion field, zero when absent.
     pub polar_mass_moment: Option<ScalarExpr>,
     /// Transverse fields along the two body axes across the line, torsion, axial.

@@ -1,7 +1,7 @@
-//! THEORY 4.2's central point, made a test. The first-order equations cannot be had from T1
+//! theory §4.2's central point, made a test. The first-order equations cannot be had from T1
 //! and V1 with q0 = p0 = 0 substituted first: the elastic rows then vanish altogether, losing
 //! the modal mass, the stiffness K and the centrifugal softening θ̇0²M. Keeping q0 and p0
-//! symbolic until after differentiation (THEORY 4.7 rule 2) recovers exactly what the
+//! symbolic until after differentiation (theory §4.7 rule 2) recovers exactly what the
 //! generator's directional derivative of the full equations gives.
 
 use quasiflex_codegen::expr::{Arena, Id, Sym};
@@ -35,7 +35,7 @@ fn t1_v1_with_q0_p0_zero_lose_the_elastic_rows_and_rule_2_recovers_them() {
     let (s, z, f) = (&q.syms, &q.zero.syms, &q.first.syms);
     let a = &mut m.arena;
 
-    // Naive: L1 = T1 − V1 as expanded with q0 = p0 = 0 (THEORY P3b). Its elastic rows
+    // Naive: L1 = T1 − V1 as expanded with q0 = p0 = 0 (theory (P3)b). Its elastic rows
     // d/dt ∂L1/∂p0 − ∂L1/∂q0 are identically zero: there is no q0, p0 left to differentiate by.
     let l1 = a.sub(m.energies.t[1], m.energies.v[1]);
     for i in 0..n {
@@ -128,7 +128,7 @@ fn t1_v1_with_q0_p0_zero_lose_the_elastic_rows_and_rule_2_recovers_them() {
 
 #[test]
 fn generated_first_order_stiffness_carries_k_minus_centrifugal_softening() {
-    // Quasi-coordinates, end-origin body: the (q, q) block of ∂E1/∂y1 is K − ω0² M (THEORY 5.5).
+    // Quasi-coordinates, end-origin body: the (q, q) block of ∂E1/∂y1 is K − ω0² M (theory §5.5).
     let m = model();
     let n = m.n_modes;
     let a = &m.arena;

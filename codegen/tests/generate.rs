@@ -105,7 +105,7 @@ fn emitted_ops(body: &str, modes: usize, orders: &str) -> usize {
         .sum()
 }
 
-/// Issue 13: the first-order terms alone (with the zero order they run on) at n = 2 emit at
+/// The first-order terms alone (with the zero order they run on) at n = 2 emit at
 /// least 5× fewer operations than every order at n = 16.
 #[test]
 fn first_order_alone_at_two_modes_is_a_fraction_of_everything_at_sixteen() {

@@ -1,4 +1,4 @@
-//! Modal tables (issue 12, item 3): a table that samples the analytic clamped-free appendage
+//! Modal tables: a table that samples the analytic clamped-free appendage
 //! of `bodies/spacecraft.body` at N elements (trapezoidal lumped masses, closed-form
 //! frequencies) gives a body whose integrals and derived full model approach the analytic
 //! body's at second order in the node spacing; the committed example table is exactly that

@@ -1,4 +1,4 @@
-//! Unit quaternions for the attitude of a spatial body (the state layout of issue 12).
+//! Unit quaternions for the attitude of a spatial body (`y = (R, e, q)`, `e` scalar first).
 //!
 //! Scalar first, `e = (e0, e_v)`; `C(e)` maps body components to inertial ones,
 //! `C = (e0² − e_v·e_v) I + 2 e_v e_vᵀ + 2 e0 ẽ_v`; the product is Hamilton's, so that

@@ -1,6 +1,6 @@
 //! Adapters that turn models into [`OdeSystem`]s: the full model, the rigid (zero-order) model
 //! alone, and the perturbation driver that advances zero and first order together
-//! (THEORY 4.10).
+//! (theory §4.10).
 //!
 //! Stable Rust cannot write `{NY + NX}` in a type, so the state size `N` is a separate const
 //! parameter; a compile-time assertion in each constructor rejects a wrong `N`.
@@ -316,7 +316,7 @@ where
     }
 }
 
-/// The perturbation driver (THEORY 4.10): zero and first order as one ODE with state
+/// The perturbation driver (theory §4.10): zero and first order as one ODE with state
 /// `z = [y0; x0; y1; x1]`, `N = NY0 + NX0 + NY1 + NX1`. Each evaluation
 /// 1. solves the zero order `M0r ẋ0 = f0(y0, x0, u)` and its kinematics,
 /// 2. evaluates the first-order coefficients at `(y0, x0, ẋ0, u)` and solves

@@ -10,14 +10,14 @@
 //!
 //! Any `L` gives a consistent method (`N` absorbs the difference); only its stiffness matters.
 //! That is why freezing it at `t0` is sound while the rigid rates stay small against the elastic
-//! frequencies (THEORY 6.2), the same condition under which the perturbation model holds.
+//! frequencies (theory §6.2), the same condition under which the perturbation model holds.
 //!
 //! Why stiff order 4: Cox & Matthews' ETDRK4 (four stages) has classical order 4 but stiff order
 //! 2. On the end-origin beam, whose rigid rows couple to the stiff modes through `L`, it erred by
 //! 1.3e-3 m in R on the slew at h = 1e-2 s, converging at order 2.3; this scheme errs by 1e-7 m
 //! there (`tests/integrator_order.rs`).
 //!
-//! THEORY 4.10 suggests an implicit (trapezoidal) scheme for a stiff first-order part
+//! theory §4.10 suggests an implicit (trapezoidal) scheme for a stiff first-order part
 //! (`runtime::split`); this integrator is the alternative that keeps order 4 and needs no
 //! solve per step, and it applies to the full model as much as to the perturbation model.
 //!

@@ -150,7 +150,7 @@ impl<const N: usize> Factorization<N> {
 
 /// Central-difference Jacobian `J_ij ≈ ∂f_i/∂x_j` at `x`, with step `h_j = h · max(1, |x_j|)`.
 /// Truncation error `O(h²)`, round-off `O(ε/h)`: `h ≈ 1e-6` gives about 1e-9 relative accuracy.
-/// The oracle for generated analytic matrices (THEORY 4.7 rule 3, 7.4).
+/// The oracle for generated analytic matrices (theory §4.7 rule 3, 7.4).
 pub fn jacobian_fd<const M: usize, const N: usize>(
     mut f: impl FnMut(&SVector<f64, N>) -> SVector<f64, M>,
     x: &SVector<f64, N>,

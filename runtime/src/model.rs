@@ -1,9 +1,9 @@
 //! Traits that generated models implement.
 //!
-//! Notation follows THEORY.md: `y` are coordinates (planar: `Rx, Ry, θ, q`), `x` are
+//! Notation follows docs/theory.md: `y` are coordinates (planar: `Rx, Ry, θ, q`), `x` are
 //! quasi-velocities (planar: `Vx, Vy, ω, p`, body components), `u` are load magnitudes, one per
 //! load the body declares, in declaration order. Subscripts 0 and 1 are the zero- and first-order
-//! parts of the perturbation (THEORY 4.1).
+//! parts of the perturbation (theory §4.1).
 //!
 //! Conventions for every method that fills an output argument: the caller zeroes the output
 //! before the call, so an implementation writes only the entries that are not structural zeros.
@@ -25,7 +25,7 @@ pub type PerturbationParts<const NY0: usize, const NX0: usize, const NY1: usize,
 /// Linear and angular momentum of the body, inertial components.
 ///
 /// `linear` is `P_I = C P_b` and `angular` is `H_O = R × P_I + C H_b`, the angular momentum
-/// about the inertial origin `O` (THEORY C1). A planar model fills the `x`, `y` components of
+/// about the inertial origin `O` (theory (C1). A planar model fills the `x`, `y` components of
 /// `linear` and the `z` component of `angular` and leaves the rest zero.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Momentum {
@@ -50,7 +50,7 @@ pub(crate) fn norm3(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
-/// Full nonlinear model in quasi-coordinates (THEORY 3.3–3.4, K7):
+/// Full nonlinear model in quasi-coordinates (theory §3.3–3.4, K7):
 ///
 /// ```text
 /// ẏ = S(y) x,        M(y) ẋ = f(y, x, u)
@@ -63,7 +63,7 @@ pub trait FullModel<const NY: usize, const NX: usize> {
     /// `ẏ = S(y) x` (K7): `Ṙ = C V`, orientation rates, `q̇ = p`.
     fn kinematics(&self, y: &SVector<f64, NY>, x: &SVector<f64, NX>, ydot: &mut SVector<f64, NY>);
 
-    /// `M(y)`, symmetric positive definite for an admissible basis (THEORY 7.4).
+    /// `M(y)`, symmetric positive definite for an admissible basis (theory §7.4).
     fn mass_matrix(&self, y: &SVector<f64, NY>, m: &mut SMatrix<f64, NX, NX>);
 
     /// Right-hand side `f(y, x, u)` of `M(y) ẋ = f`, so that `ẋ = M⁻¹ f`.
@@ -132,7 +132,7 @@ pub trait FullModel<const NY: usize, const NX: usize> {
     }
 }
 
-/// Zero-order (rigid) model (THEORY P5):
+/// Zero-order (rigid) model (theory (P5):
 ///
 /// ```text
 /// ẏ0 = S0(y0) x0,    M0r ẋ0 = f0(y0, x0, u)
@@ -186,7 +186,7 @@ pub struct OperatingPoint<'a, const NY0: usize, const NX0: usize> {
     pub u: &'a [f64],
 }
 
-/// First-order model (THEORY P7, P11): linear in `(y1, x1)`, coefficients from the zero-order
+/// First-order model (theory (P7), P11): linear in `(y1, x1)`, coefficients from the zero-order
 /// motion,
 ///
 /// ```text
@@ -196,7 +196,7 @@ pub struct OperatingPoint<'a, const NY0: usize, const NX0: usize> {
 ///
 /// `NX1` first-order quasi-velocities `[V1; ω1; p1]`, `NY1` first-order coordinates
 /// `[R1; π1; q1]` (planar: `[Rx1, Ry1, θ1, q1]`). Load linearisations `-∂H/∂x`, `-∂H/∂y` and modal
-/// damping are part of `D` and `K̂` (THEORY 4.8); `d` includes the first-order applied loads
+/// damping are part of `D` and `K̂` (theory §4.8); `d` includes the first-order applied loads
 /// that do not depend on `(y1, x1)`.
 pub trait FirstOrderModel<const NY0: usize, const NX0: usize, const NY1: usize, const NX1: usize> {
     /// `M̂0 = M(q = 0)`: constant in quasi-coordinates, symmetric positive definite. Called once,
@@ -250,7 +250,7 @@ pub trait FirstOrderModel<const NY0: usize, const NX0: usize, const NY1: usize, 
     }
 }
 
-/// Size measures of the first-order motion that decide whether it is still valid (THEORY 6.2).
+/// Size measures of the first-order motion that decide whether it is still valid (theory §6.2).
 /// [`crate::monitor::ValidityMonitor`] turns them into ratios and checks thresholds.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ValiditySample {
@@ -266,7 +266,7 @@ pub struct ValiditySample {
     pub slope: f64,
 }
 
-/// How a perturbation model combines its parts and splits a full state (THEORY P12, 4.6).
+/// How a perturbation model combines its parts and splits a full state (theory (P12), 4.6).
 ///
 /// `NY`, `NX` are the sizes of the full model's `y`, `x`.
 pub trait Reconstruct<

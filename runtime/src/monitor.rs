@@ -1,4 +1,4 @@
-//! Monitors: conservation drift (THEORY 7) and validity of the first-order model (THEORY 6.2).
+//! Monitors: conservation drift (theory §7) and validity of the first-order model (theory §6.2).
 
 use crate::model::{Momentum, ValiditySample, norm3};
 use std::fmt;
@@ -94,7 +94,7 @@ impl ConservationMonitor {
     }
 }
 
-/// What a run does when a validity measure passes its bound (THEORY 6.2).
+/// What a run does when a validity measure passes its bound (theory §6.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ValidityAction {
@@ -104,7 +104,7 @@ pub enum ValidityAction {
     /// End the run with [`crate::SimulateError::Validity`] at the first crossing.
     Stop,
     /// Perturbation model: when `|θ1|` passes its bound, restart the zero-order motion from the
-    /// total rigid state (THEORY 6.2); the other measures warn.
+    /// total rigid state (theory §6.2); the other measures warn.
     Relinearise,
     /// No monitor runs: no size measure, no spectrum, no warning (a run whose validity is
     /// known, timed without the monitors' cost).
@@ -112,7 +112,7 @@ pub enum ValidityAction {
 }
 
 /// The validity policy of a run (a scene's `[validity]` table): thresholds beyond which the
-/// linear models are no longer trusted (THEORY 6.1–6.2) and what to do then.
+/// linear models are no longer trusted (theory §6.1–6.2) and what to do then.
 ///
 /// Defaults: rate ratio 10 %, 0.1 rad, 5 % of the body length and slope 0.1 are where the
 /// neglected second-order terms (products of first-order quantities, `sin θ1 − θ1`, the
@@ -128,7 +128,7 @@ pub enum ValidityAction {
 ///
 /// The spin rule (bodies generated without geometric stiffening): in mean axes the first
 /// elastic frequency is `ω² = ω1² − Ω²` without the stiffening and `ω1² + (k − 1) Ω²` with it
-/// (THEORY 6.1, `k ≈ 3.05` for a uniform beam), so a quasi-static deflection is off by the
+/// (theory §6.1, `k ≈ 3.05` for a uniform beam), so a quasi-static deflection is off by the
 /// factor `(1 + (k − 1) r) / (1 − r) ≈ 1 + k r` with `r = Ω²/ω1²`: `r = 0.03` is a 10 % error,
 /// the default bound (0.1 would already be 33 %; the root-frame example of 6.1 diverges at
 /// `r ≈ 0.06` of its free–free `ω1`, which is `r ≈ 0.16` of the cantilever `ω1` the rule
@@ -143,6 +143,18 @@ pub enum ValidityAction {
 /// integration of the shipped slew even at 16 modes (exponential RK4 at 5 ms: ~1.3 ms per
 /// simulated second); every 0.1 s the 16-mode slew took 34 ms instead of 8. A spectrum is
 /// reused while the operating point `(y0, x0, u)` is unchanged (a coasting body).
+///
+/// A spectrum that is due is skipped while the zero-order motion barely drives the elastic
+/// body: while the driving ratio `(Ω² + |ω̇0| + |a0|/ℓ) / ω1²` ([`driving_ratio`]) is below
+/// `spectral_gate` (1 %). The frozen first-order system then differs from the free vibration
+/// problem, whose elastic eigenvalues are `±iω_k`, by terms of that relative size: a
+/// conservative (gyroscopic or centrifugal) one moves them along the imaginary axis until two
+/// collide, which takes a change of the order of the frequency gaps (`ω2/ω1 ≈ 2.8` for a free
+/// beam); a circulatory one (follower loads, the Euler force) moves a simple eigenvalue off the
+/// axis only in second order, `~ ratio² ω1` (1e-4 ω1 at the gate, against a 1e-2 1/s
+/// tolerance at ω1 = 90 rad/s). The spin rule, which warns at `Ω²/ω1² = 0.03`, lies above it.
+/// The shipped slew at 16 modes (`Ω ≤ 1 rad/s`, `|ω̇0| ≤ 0.5 rad/s²`, `ω1 = 90 rad/s`: a
+/// ratio of 2e-4) takes none; a spin near `ω1` or a 5e4 N m slew take every one that is due.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValidityThresholds {
@@ -159,7 +171,7 @@ pub struct ValidityThresholds {
     pub deflection_ratio: f64,
     /// Largest `max |∂u/∂x|`, rad.
     pub slope: f64,
-    /// Largest `Ω² / ω1²` for a body without geometric stiffening (THEORY 6.1).
+    /// Largest `Ω² / ω1²` for a body without geometric stiffening (theory §6.1).
     pub spin_ratio: f64,
     /// Largest real part of an elastic eigenvalue of the frozen-coefficient first-order
     /// system, 1/s (the spectral monitor's tolerance).
@@ -167,6 +179,9 @@ pub struct ValidityThresholds {
     /// Time between spectra, s: the spectrum is taken at the first output time at or after
     /// each multiple (the size measures are checked at every output time).
     pub spectral_interval: f64,
+    /// The driving ratio `(Ω² + |ω̇0| + |a0|/ℓ) / ω1²` below which a due spectrum is not taken
+    /// (0: always taken); see [`driving_ratio`].
+    pub spectral_gate: f64,
 }
 
 impl Default for ValidityThresholds {
@@ -181,19 +196,60 @@ impl Default for ValidityThresholds {
             spin_ratio: 0.03,
             growth_rate: 1e-2,
             spectral_interval: 0.5,
+            spectral_gate: 1e-2,
         }
     }
 }
 
 impl ValidityThresholds {
     /// The restart measure a relinearising run acts on, if `s` passes its bound: `|θ1|`, the
-    /// secular one (THEORY 6.2: a constant part of `ω1` makes it grow linearly). The rate
+    /// secular one (theory §6.2: a constant part of `ω1` makes it grow linearly). The rate
     /// ratio is not: in a root frame `ω1` oscillates with the vibration (the frame turns with
     /// the root's slope), and folding an oscillating `ω1` into `ω0` makes the new zero-order
     /// spin wrong half a period later; a deflection is kept by a restart, so it only warns.
     pub fn restart_reason(&self, s: &ValiditySample) -> Option<ValidityReason> {
         (s.rotation1 > self.rotation).then_some(ValidityReason::Rotation)
     }
+}
+
+/// The driving ratio of the spectral gate, `(Ω² + |ω̇0| + |a0|/ℓ) / ω1²`: the rigid rate `Ω`,
+/// angular acceleration `ω̇0` and acceleration of the body origin `a0 = V̇0 + ω0 × V0` against
+/// the first elastic frequency `ω1` and the body's length `ℓ` (centrifugal, Euler and frame
+/// inertia terms of the first-order stiffness, each relative to the elastic stiffness), from
+/// the zero-order quasi-velocities `x0` and their rates `xdot0` in the body's layout (planar
+/// `[Vx, Vy, ω]`, spatial `[V, ω]`). Infinite if `ω1` is not a positive frequency (no gate).
+pub fn driving_ratio(info: &crate::BodyInfo, x0: &[f64], xdot0: &[f64]) -> f64 {
+    let w1 = info.first_frequency;
+    if !(w1.is_finite() && w1 > 0.0 && info.length > 0.0) {
+        return f64::INFINITY;
+    }
+    let (spin2, spin_rate, accel) = match info.motion {
+        crate::MotionKind::Planar => {
+            let (v, w) = ([x0[0], x0[1]], x0[2]);
+            let a = [xdot0[0] - w * v[1], xdot0[1] + w * v[0]];
+            (w * w, xdot0[2].abs(), norm2(&a))
+        }
+        crate::MotionKind::Spatial => {
+            let (v, w) = ([x0[0], x0[1], x0[2]], [x0[3], x0[4], x0[5]]);
+            let a = [
+                xdot0[0] + w[1] * v[2] - w[2] * v[1],
+                xdot0[1] + w[2] * v[0] - w[0] * v[2],
+                xdot0[2] + w[0] * v[1] - w[1] * v[0],
+            ];
+            (
+                norm3(&w).powi(2),
+                norm3(&[xdot0[3], xdot0[4], xdot0[5]]),
+                norm3(&a),
+            )
+        }
+    };
+    let ratio = (spin2 + spin_rate + accel / info.length) / (w1 * w1);
+    // A non-finite state opens the gate: the spectrum, or the integrator, reports it.
+    if ratio.is_nan() { f64::INFINITY } else { ratio }
+}
+
+fn norm2(v: &[f64; 2]) -> f64 {
+    (v[0] * v[0] + v[1] * v[1]).sqrt()
 }
 
 /// Which validity condition was violated.
@@ -446,6 +502,55 @@ mod tests {
             ..ok
         };
         assert!(m.observe(0.0, &rest).is_empty());
+    }
+
+    /// The spectral gate's ratio: the shipped slew's largest rates against the 16-mode beam's
+    /// first frequency are far below the gate, a spin at the first frequency is at 1, and the
+    /// origin's acceleration counts with its centripetal part.
+    #[test]
+    fn the_driving_ratio_measures_the_rigid_motion_against_the_first_frequency() {
+        let planar = crate::BodyInfo {
+            name: "beam",
+            base: "beam",
+            declared: "Beam",
+            source: "beam.body",
+            motion: crate::MotionKind::Planar,
+            n_modes: 0,
+            rigid_coordinates: 3,
+            rigid_velocities: 3,
+            coordinates: &[],
+            velocities: &[],
+            loads: &[],
+            length: 2.0,
+            stations: &[],
+            mode_shapes: &[],
+            tip_modes: &[],
+            mode_slopes: &[],
+            first_frequency: 90.0,
+            stiffening: false,
+        };
+        let slew = driving_ratio(&planar, &[0.0, 0.0, 1.0], &[0.0, 0.0, 0.5]);
+        assert!((slew - 1.5 / 8100.0).abs() < 1e-15, "{slew}");
+        assert!(slew < ValidityThresholds::default().spectral_gate);
+        assert_eq!(driving_ratio(&planar, &[0.0, 0.0, 90.0], &[0.0; 3]), 1.0);
+        // V = (0, 3) m/s turning at 2 rad/s: a = ω × V = (−6, 0) m/s², over ℓ = 2 m.
+        let turning = driving_ratio(&planar, &[0.0, 3.0, 2.0], &[0.0; 3]);
+        assert!((turning - (4.0 + 3.0) / 8100.0).abs() < 1e-15, "{turning}");
+        let spatial = crate::BodyInfo {
+            motion: crate::MotionKind::Spatial,
+            ..planar
+        };
+        let r = driving_ratio(
+            &spatial,
+            &[0.0, 0.0, 0.0, 0.0, 3.0, 4.0],
+            &[0.0, 0.0, 0.0, 0.0, 0.0, 2.0],
+        );
+        assert!((r - (25.0 + 2.0) / 8100.0).abs() < 1e-15, "{r}");
+        let rigid = crate::BodyInfo {
+            first_frequency: f64::INFINITY,
+            ..planar
+        };
+        assert_eq!(driving_ratio(&rigid, &[0.0; 3], &[0.0; 3]), f64::INFINITY);
     }
 
     /// A body starting from rest: `|ω0|` and `|ω1|` both start at zero, and `|ω1|` is large

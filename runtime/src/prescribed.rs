@@ -1,4 +1,4 @@
-//! Prescribed rigid motion (THEORY 3.5): a scene drives some rigid coordinates by a law of time
+//! Prescribed rigid motion (theory §3.5): a scene drives some rigid coordinates by a law of time
 //! (a hub spun up by a motor, a base held fixed) instead of loading them.
 //!
 //! The equations of the remaining coordinates are the generated model's rows of the free
@@ -10,7 +10,7 @@
 //! `f` (one code path for every subset), with the masked mass matrix factorised like the
 //! full one.
 //!
-//! In the perturbation method the prescribed motion is zero order (THEORY 3.5): its rows of the
+//! In the perturbation method the prescribed motion is zero order (theory §3.5): its rows of the
 //! zero-order equations are replaced by the law, the first-order perturbations of the
 //! prescribed coordinates are zero, and only the free rows of the first-order equations
 //! remain.
@@ -410,7 +410,7 @@ where
     }
 
     /// The frozen-coefficient first-order matrix `A` at the zero-order state `(y0, x0, ẋ0)` at
-    /// `t` (THEORY 6.1's spectral monitor), with the masked `M̂0`: its free rows are those of the
+    /// `t` (theory §6.1's spectral monitor), with the masked `M̂0`: its free rows are those of the
     /// prescribed system; the prescribed coordinates' rows and columns are to be left out.
     pub fn frozen_matrix(
         &mut self,

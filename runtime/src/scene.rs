@@ -62,7 +62,7 @@ use toml::de::{DeTable, DeValue};
 pub enum ModelKind {
     /// Zero order only: the body as rigid.
     Rigid,
-    /// Zero and first order together (THEORY 4.10).
+    /// Zero and first order together (theory §4.10).
     Perturbation,
     /// The full nonlinear model (reference).
     Full,
@@ -251,11 +251,11 @@ pub struct Scene {
     /// crossing (`warn`, `stop`, `relinearise`; defaults of [`ValidityThresholds`]).
     #[serde(default)]
     pub validity: ValidityThresholds,
-    /// Run the body's variant with geometric stiffening (THEORY 6.1; module `<body>_stiff`,
+    /// Run the body's variant with geometric stiffening (theory §6.1; module `<body>_stiff`,
     /// generated when the `.body` declares `stiffening: geometric;`).
     #[serde(default)]
     pub stiffening: bool,
-    /// Rigid coordinates that follow a law of time (THEORY 3.5), e.g.
+    /// Rigid coordinates that follow a law of time (theory §3.5), e.g.
     /// `theta = { law = "spin_up", rate = 6.0, ramp = 15.0 }`, `r = "fixed"`.
     #[serde(default)]
     pub prescribed: Prescription,
@@ -984,6 +984,16 @@ impl Scene {
             ("validity.growth_rate", v.growth_rate),
         ] {
             positive(key, x, "a threshold")?;
+        }
+        if !(v.spectral_gate >= 0.0 && v.spectral_gate.is_finite()) {
+            bad(
+                "validity.spectral_gate",
+                format!(
+                    "must be a finite number ≥ 0 (the driving ratio below which no spectrum is \
+                     taken; 0: always), got {}",
+                    num(v.spectral_gate)
+                ),
+            )?;
         }
         positive(
             "validity.spectral_interval",

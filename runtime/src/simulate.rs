@@ -52,11 +52,11 @@ pub struct Run<'a> {
     pub x: &'a [f64],
     /// Output times.
     pub t_out: &'a [f64],
-    /// Rigid coordinates that follow a law of time instead of their equations (THEORY 3.5;
+    /// Rigid coordinates that follow a law of time instead of their equations (theory §3.5;
     /// [`crate::prescribed`]). Inactive by default.
     pub prescribed: Prescription,
     /// The validity monitors' thresholds and what to do at a crossing (a scene's
-    /// `[validity]`; THEORY 6.1–6.2).
+    /// `[validity]`; theory §6.1–6.2).
     pub validity: ValidityThresholds,
 }
 
@@ -69,7 +69,7 @@ pub struct Observation<'a> {
     pub y: &'a [f64],
     /// Quasi-velocities `x`.
     pub x: &'a [f64],
-    /// The first-order motion's size measures (perturbation model only; THEORY 6.2).
+    /// The first-order motion's size measures (perturbation model only; theory §6.2).
     pub validity: Option<ValiditySample>,
     /// With prescribed rigid motion: the generalised reactions the drive supplies, one per
     /// rigid quasi-velocity (planar: body force `Fx`, `Fy`, N, and torque about z at the
@@ -91,7 +91,7 @@ pub struct RunOutcome {
     pub stopped: bool,
     /// What the run ignored of its input (e.g. a rigid run's initial deformation).
     pub warnings: Vec<String>,
-    /// Validity crossings, each reason once at its first time (THEORY 6.1–6.2), in time order.
+    /// Validity crossings, each reason once at its first time (theory §6.1–6.2), in time order.
     pub violations: Vec<Violation>,
     /// Times at which a relinearising run restarted its zero-order motion, s.
     pub restarts: Vec<f64>,
@@ -308,7 +308,7 @@ fn full_state<const NY: usize, const NX: usize>(
     Ok((SVector::from_column_slice(y), SVector::from_column_slice(x)))
 }
 
-/// The initial full state of `run` split into zero and first order (THEORY 4.6).
+/// The initial full state of `run` split into zero and first order (theory §4.6).
 fn split_initial<
     B: Reconstruct<NY0, NX0, NY1, NX1, NY, NX>,
     const NY0: usize,
@@ -328,7 +328,7 @@ fn split_initial<
     Ok((y0, x0, y1, x1))
 }
 
-/// Reports the total motion `z0 + z1` (THEORY P12) of a perturbation state at `t`.
+/// Reports the total motion `z0 + z1` (theory (P12) of a perturbation state at `t`.
 fn observe_total<
     B: Reconstruct<NY0, NX0, NY1, NX1, NY, NX>,
     const NY0: usize,
@@ -472,6 +472,9 @@ struct Spectra<B, const NX0: usize, const NX1: usize> {
     /// The last operating point `(y0, x0, u)` and its result: a coasting body's spectrum does
     /// not change, and is not recomputed.
     last: Option<(Vec<f64>, Vec<spectral::Eigen>)>,
+    /// The body, for the spectral gate's driving ratio, and the gate.
+    info: BodyInfo,
+    gate: f64,
 }
 
 impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
@@ -479,6 +482,7 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
         body: B,
         loads: &LoadSet,
         info: &BodyInfo,
+        gate: f64,
     ) -> Result<Self, SimulateError>
     where
         B: ZeroOrderModel<NY0, NX0> + FirstOrderModel<NY0, NX0, NY1, NX1>,
@@ -510,6 +514,8 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
             retained: (0..NY1 + NX1).collect(),
             u: vec![0.0; loads.len()],
             last: None,
+            info: *info,
+            gate,
         })
     }
 
@@ -537,6 +543,10 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
         if !self.m0r.solve_mut(&mut f0) {
             return None;
         }
+        if crate::monitor::driving_ratio(&self.info, x0.as_slice(), f0.as_slice()) < self.gate {
+            // Barely driven: the elastic eigenvalues are the free ones, on the axis.
+            return Some(Vec::new());
+        }
         let at = OperatingPoint {
             t,
             y0,
@@ -551,7 +561,7 @@ impl<B: Copy, const NX0: usize, const NX1: usize> Spectra<B, NX0, NX1> {
     }
 }
 
-/// Re-linearisation (THEORY 6.2) at `t`: the zero-order motion restarts from the total rigid
+/// Re-linearisation (theory §6.2) at `t`: the zero-order motion restarts from the total rigid
 /// state, `q1`, `p1` are kept and `R1`, `θ1`, `V1`, `ω1` reset. The new `x0` makes the new zero
 /// order move as the old zero plus first order did: its coordinate rates `S0(y0') x0'` equal the
 /// rigid rows of `ẏ0 + ẏ1` (P11: `Ṙ0 + C0 (V1 + π1 × V0)`, `θ̇0 + θ̇1`), solved in least
@@ -647,7 +657,7 @@ where
     Some((ny0, nx0, ny1, nx1))
 }
 
-/// The perturbation model of `body`: zero and first order advanced together (THEORY 4.10),
+/// The perturbation model of `body`: zero and first order advanced together (theory §4.10),
 /// `N = NY0 + NX0 + NY1 + NX1`, `N1 = NY1 + NX1` (the split scheme's first-order size). The
 /// size measures are monitored at every output time and the spectrum of the frozen
 /// first-order system every [`ValidityThresholds::spectral_interval`]; a relinearising run
@@ -689,7 +699,8 @@ where
         PerturbationOde<B, B, LoadSet, A, C, D, E, F>;
     let parts0 = split_initial::<B, NY0, NX0, NY1, NX1, NY, NX>(&body, &run)?;
     let policy = run.validity;
-    let mut spectra = Spectra::<B, NX0, NX1>::new::<NY0, NY1>(body, &run.loads, info)?;
+    let mut spectra =
+        Spectra::<B, NX0, NX1>::new::<NY0, NY1>(body, &run.loads, info, policy.spectral_gate)?;
     let mut ode = P::<B, NY0, NX0, NY1, NX1, N>::new(body, body, run.loads, Some(n_loads))?;
     let mut watch = Watch::new(policy, info);
     let relinearising = policy.action == ValidityAction::Relinearise;
@@ -914,6 +925,8 @@ where
                     return ControlFlow::Break(());
                 }
                 if watch.spectrum_due(t)
+                    && crate::monitor::driving_ratio(info, x0.as_slice(), e.rates.1.as_slice())
+                        >= policy.spectral_gate
                     && let Some(a) = probe.frozen_matrix(t, y0, x0, &e.rates.1)
                     && let Some(u) = spectral::unstable(&a, &retained, &layout, policy.growth_rate)
                     && watch.growth(t, &u).is_break()

@@ -1,4 +1,4 @@
-//! The spectral monitor (THEORY 6.1, 6.3): eigenvalues of the frozen-coefficient first-order
+//! The spectral monitor (theory §6.1, 6.3): eigenvalues of the frozen-coefficient first-order
 //! system `ż1 = A z1 + b`, `z1 = [y1; x1]`, at one operating point of the zero-order motion,
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! A split scheme for the perturbation model when the elastic part is stiff (THEORY 4.10, last
+//! A split scheme for the perturbation model when the elastic part is stiff (theory §4.10, last
 //! paragraph): classical RK4 for the nonlinear, non-stiff zero-order problem, and the
 //! trapezoidal rule (A-stable, order 2) for the linear first-order problem with its
 //! coefficients taken at the zero-order states at both ends of the step. Because the

@@ -1,5 +1,5 @@
 //! The runtime's spatial support on hand-written toy models (no spatial body is generated yet):
-//! a torque-free rigid body in the state layout of issue 12, `y = (R, e)`, `x = (V, ω)`,
+//! a torque-free rigid body in the spatial state layout, `y = (R, e)`, `x = (V, ω)`,
 //! `M = diag(m, m, m, J)`, `f = (−m ω×V, −ω×Jω)`, `Ṙ = C V`, `ė = ½ e ⊗ (0, ω)`.
 //!
 //! Pinned: the conservation laws over 100 turns under Dormand–Prince; the axisymmetric body's

@@ -170,7 +170,7 @@ fn counts(n: &[usize]) -> String {
 }
 
 /// Markdown: which run is cheapest at each tip-error band, and the perturbation model against
-/// the full one at ten times the perturbation model's own error (issue 5's comparison), at
+/// the full one at ten times the perturbation model's own error (the perturbation-against-full comparison), at
 /// `top_modes`, the most modes charted.
 pub fn summary(rows: &[Row], top_modes: usize, reference: &Reference, labels: &Labels) -> String {
     let mut out = String::new();

@@ -6,10 +6,10 @@
 //! * Dormand–Prince: the error is taken proportional to the tolerance (tolerance
 //!   proportionality), so from runs at `r1 > r2` the error at `r2` is `|y_{r1} − y_{r2}| · r2 /
 //!   (r1 − r2)`; its step count grows as `r^{-1/5}`.
-//! * The perturbation model's own error is `C ε²` times the size of what is measured (THEORY
+//! * The perturbation model's own error is `C ε²` times the size of what is measured (theory
 //!   4.1, 6.2: the neglected terms are quadratic in the first-order motion), with `ε` the
 //!   largest of the first-order run's validity measures.
-//! * Without geometric stiffening the elastic response is wrong at `O(Ω²/ω1²)` (THEORY 6.1: the
+//! * Without geometric stiffening the elastic response is wrong at `O(Ω²/ω1²)` (theory §6.1: the
 //!   one-mode estimate `ω² = ω1² + (k − 1)Ω²`, `k ≈ 3` for a uniform beam).
 
 /// The errors a candidate is judged on: tip deflection (m) and attitude (rad).
@@ -58,10 +58,10 @@ pub enum Target {
 /// turn); 4 keeps the estimate above them.
 pub const PERTURBATION_C: f64 = 4.0;
 
-/// `k` of THEORY 6.1's one-mode estimate `ω² = ω1² + (k − 1)Ω²` (uniform cantilever, 3.05).
+/// `k` of theory §6.1's one-mode estimate `ω² = ω1² + (k − 1)Ω²` (uniform cantilever, 3.05).
 pub const STIFFENING_K: f64 = 3.0;
 
-/// `Ω/ω1` above which a body is stiffened whatever the estimate (THEORY 6.1: without K_G the
+/// `Ω/ω1` above which a body is stiffened whatever the estimate (theory §6.1: without K_G the
 /// error "was catastrophic at Ω/ω1 ≈ 0.25" in a root frame).
 pub const STIFFEN_ALWAYS_ABOVE: f64 = 0.25;
 

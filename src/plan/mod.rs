@@ -9,13 +9,13 @@
 //!   step (the output interval, at most 10 ms): the difference from the reference's probe is the
 //!   response of the modes a variant leaves out to the scene's loads and spin, each with its
 //!   own participation and dynamic amplification.
-//! * **Stiffening (THEORY 6.1).** The spin `Ω` is the largest rate of a rigid probe (prescribed
+//! * **Stiffening (theory §6.1).** The spin `Ω` is the largest rate of a rigid probe (prescribed
 //!   or driven); without geometric stiffening the elastic response is off by `≈ 3 Ω²/ω1²`.
 //!   Above `Ω/ω1 = 0.25`, or where that error exceeds a quarter of `TOL`, the plan takes the
 //!   stiffened variants (the body must declare `stiffening: geometric;`).
 //! * **The perturbation model's own error** is `4 ε²` times the tip's and the turn's sizes, with
 //!   `ε` the largest first-order validity measure (deflection ratio, slope, `|π1|`) of a cheap
-//!   perturbation run (THEORY 4.1, 6.2). The rigid model's error is measured outright: its tip
+//!   perturbation run (theory §4.1, 6.2). The rigid model's error is measured outright: its tip
 //!   is zero, its attitude is the rigid probe's.
 //! * **The integrator** gets what the model's error leaves of `TOL`, halved for safety. Fixed
 //!   steps: runs at the probe step and at half of it give the error by Richardson's estimate

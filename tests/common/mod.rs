@@ -107,7 +107,7 @@ pub fn run_full<M: FullModel<NQ, NQ>>(
     (out, o.stats)
 }
 
-/// The perturbation model from the split of THEORY 4.6, reconstructed (P12) at every output.
+/// The perturbation model from the split of theory §4.6, reconstructed (P12) at every output.
 pub fn run_perturbation<B: ShippedBody>(
     body: B,
     loads: LoadSet,

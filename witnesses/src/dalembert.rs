@@ -160,7 +160,7 @@ pub fn inertial_residual(
     r
 }
 
-/// Body-frame residual, THEORY (E1)–(E3) from point accelerations (1.2):
+/// Body-frame residual, theory (E1)–(E3) from point accelerations (1.2):
 /// `a_P = a + ω̇ × s + ω × (ω × s) + 2 ω × Φp + Φṗ`, `a = V̇ + ω × V`;
 /// rows `Σ m a_P − F^b` (x, y), `Σ (s × m a_P)_z − M_o`, `Σ m φ_j a_{P,y} + (Kq)_j − Q_j`.
 /// `v = (V_x, V_y, ω)`, `vd` its derivative, `p = q̇`, `pd = ṗ`;
@@ -497,7 +497,7 @@ mod tests {
         [g, gd, gdd]
     }
 
-    /// THEORY 7.4: in mean axes (o at the mass centre, modes orthogonal to the rigid fields)
+    /// theory §7.4: in mean axes (o at the mass centre, modes orthogonal to the rigid fields)
     /// the first-order equations decouple. Witness: the d'Alembert residual, not (S3).
     #[test]
     fn mean_axis_body_decouples() {

@@ -1,4 +1,4 @@
-//! quasiflex-witnesses: hand-written reference equations for the planar free beam (THEORY
+//! quasiflex-witnesses: hand-written reference equations for the planar free beam (theory
 //! section 5) and independent witnesses for them. Nothing here is generated; it is the oracle
 //! the generated code is checked against, and it is its own crate so that `quasiflex check`
 //! (and a user's crate, which links the command line) needs none of the shipped bodies.
@@ -13,7 +13,7 @@
 //! * [`dalembert`] — the same mechanics from lumped material points (virtual work), without
 //!   Lagrange's equations or body integrals.
 //! * [`corotational`] — a co-rotational finite-element cantilever on a prescribed hub, the
-//!   mode-free witness for geometric stiffening and the spin-up benchmark (THEORY 6.1).
+//!   mode-free witness for geometric stiffening and the spin-up benchmark (theory §6.1).
 //!
 //! # Term keys
 //! An equation is returned as the additive terms of `LHS − RHS = 0`. Each [`Term`] is a
@@ -38,8 +38,10 @@
 //! value; a wrong or extra factor (θ̇0 for θ̈0, an extra `S_o`, θ̈1 for θ̈0θ1) changes the key,
 //! so it shows as one term missing and one term extra. `(K − θ̇0²M)q` is two terms,
 //! `K*q` and `dtheta0^2*M*q`.
+//!
+//! `theory §x.y` and `theory (label)` in this crate cite `docs/theory.md`.
 
-// The witnesses' fields and rows are named after THEORY's symbols.
+// The witnesses' fields and rows are named after theory's symbols.
 #![allow(missing_docs)]
 
 pub mod corotational;
@@ -49,7 +51,7 @@ pub mod printed;
 pub mod spatial;
 pub mod witness;
 
-/// Body integrals of the planar beam, THEORY (S1): `m = ∫dm`, `s_o = S_o = ∫x dm`,
+/// Body integrals of the planar beam, theory (S1): `m = ∫dm`, `s_o = S_o = ∫x dm`,
 /// `i_o = I_o = ∫x² dm`, `phi_bar = Φ̄ = ∫φ dm`, `phi_tilde = Φ̃ = ∫xφ dm`,
 /// `m_qq = M = ∫φᵀφ dm` (n×n), `k = K` (n×n).
 #[derive(Clone, Debug, PartialEq)]
@@ -69,7 +71,7 @@ impl PlanarBeamData {
         self.phi_bar.len()
     }
 
-    /// THEORY 7.5: uniform beam `L = ρA = EI = 1`, origin at the end, `φ_i = x^{i+1}`.
+    /// theory §7.5: uniform beam `L = ρA = EI = 1`, origin at the end, `φ_i = x^{i+1}`.
     pub fn theory_7_5() -> Self {
         let n = 3;
         let idx = |i: usize| (i + 1) as f64; // 1-based mode number
@@ -120,7 +122,7 @@ pub struct FirstOrder {
 }
 
 /// Generalised loads in inertial coordinates. Zero-order part and first-order part; the
-/// load-linearisation coefficients of THEORY 5.4 (bar M_o0, tilde M_o0, bar Q — zero for
+/// load-linearisation coefficients of theory §5.4 (bar M_o0, tilde M_o0, bar Q — zero for
 /// loads given as functions of time).
 ///
 /// Contract: the moment about `o` and the modal load, expanded about the zero-order motion,

@@ -1,4 +1,4 @@
-//! The correct planar equations, written by hand from THEORY section 5.
+//! The correct planar equations, written by hand from theory §5.
 //!
 //! Inertial coordinates `(Rx, Ry, θ, q)`; every equation is returned as the terms of
 //! `LHS − RHS` (key scheme: [`super`]). `s0`, `c0` are sin θ0, cos θ0.

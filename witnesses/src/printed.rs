@@ -1,10 +1,10 @@
 //! The seed's planar equations (17)–(23) transcribed literally, slips included, and a
 //! term-by-term comparison with the correct forms of [`super::planar_beam`].
 //!
-//! Same signatures and key scheme as [`super::planar_beam`]. Differences from THEORY
+//! Same signatures and key scheme as [`super::planar_beam`]. Differences from theory
 //! (S4)–(S8) found in the printed text (correct form after the arrow):
 //!
-//! * (17) `+S_o sθ0 θ̈0` → `−S_o s0 θ̈0` (sign; THEORY 5.5 derives the minus).
+//! * (17) `+S_o sθ0 θ̈0` → `−S_o s0 θ̈0` (sign; theory §5.5 derives the minus).
 //! * (18), (19): none.
 //! * (20) `+2S_o cθ0 θ̇0 θ̇1` → `−2 S_o c0 θ̇0 θ̇1` (sign);
 //!   `S_o(−cθ0 θ̇0 + …)θ1` → `−S_o c0 θ̈0 θ1` (θ̇0 printed for θ̈0; dimensionally wrong).
@@ -14,8 +14,8 @@
 //! * (23) right side has an extra `+Φ̄ᵀθ̈0` (no such term; `d_q` of 5.3 has only
 //!   `−Φ̃ᵀθ̈0 + Φ̄ᵀs0 R̈x0 − Φ̄ᵀc0 R̈y0`).
 //!
-//! Every other printed term equals the THEORY term, including `M̄_o0`, `M̃_o0`, `Q̄`
-//! (read as in THEORY 5.4).
+//! Every other printed term equals the theory term, including `M̄_o0`, `M̃_o0`, `Q̄`
+//! (read as in theory §5.4).
 
 use super::{Ctx, FirstOrder, PlanarBeamData, PlanarLoads, Term, ZeroOrder};
 use std::collections::BTreeMap;

@@ -1,5 +1,5 @@
 //! What the witnesses are compared on: random states of the zero- and first-order motion,
-//! the generalised loads of declared point loads written from THEORY 5.4 (not from the
+//! the generalised loads of declared point loads written from theory §5.4 (not from the
 //! generator), and the hand and printed equations (17)–(23) evaluated at a state.
 
 use super::{FirstOrder, PlanarBeamData, PlanarLoads, Term, ZeroOrder, planar_beam, printed};
@@ -119,7 +119,7 @@ pub enum PointLoad {
     },
 }
 
-/// Generalised loads of unit-free magnitudes `u` (THEORY 3.2 and 5.4), in the convention of
+/// Generalised loads of unit-free magnitudes `u` (theory §3.2 and 5.4), in the convention of
 /// [`PlanarLoads`]: a torque adds to `M_o0` (and, applied at a station, `φ'(x_P) τ` to `Q0`); a force of fixed inertial direction gives
 /// `M̄_o0 = x_P f∥`, `M̃_o0 = φ_P f∥`, `Q̄ = φ_Pᵀ f∥` (f∥ its component along body x); a
 /// follower force turns with θ (first-order `F_x1`, `F_y1`) and, along body x, changes its

@@ -1,4 +1,4 @@
-//! Per-call cost of the full planar beam model for 1 to 32 modes (issue 5):
+//! Per-call cost of the full planar beam model for 1 to 32 modes:
 //! `nNN/full_rhs/{generated, hand, assembled, assembled_alloc}` is `ẋ = M(y)⁻¹ f(y, x, u)`
 //! (mass matrix, factorisation, solve): `generated` and `hand` through the runtime's
 //! `Factorization` (checks, Cholesky), `*_chol` and `assembled*` through plain Cholesky; `nNN/parts/*` splits it into mass matrix, forcing and

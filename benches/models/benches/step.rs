@@ -1,4 +1,4 @@
-//! One right-hand side of the perturbation model (zero order + first order, THEORY 4.10)
+//! One right-hand side of the perturbation model (zero order + first order, theory §4.10)
 //! against one of the full model, for the shipped free-free beam at 4 and 16 modes, through
 //! the runtime's drivers (what one integrator stage costs). A loaded, spinning, deflected
 //! state so that no term is trivially zero. `full_dense` is the same full model through the
@@ -112,7 +112,7 @@ macro_rules! pair {
 pair!(n04, PlanarBeam, 7);
 pair!(n16, PlanarBeamN16, 19);
 
-/// The spacecraft (18 elastic coordinates, issue 12): its full mass matrix varies with the
+/// The spacecraft (18 elastic coordinates): its full mass matrix varies with the
 /// deformation, so the full model assembles and factorises `M(y)` (24×24) every call, while the
 /// perturbation model's `M0` and `M̂0` are factored at build time.
 mod spacecraft {

@@ -1,15 +1,15 @@
 //! The run-time-assembled model: what a flexible-body library without code generation does.
 //!
 //! The body integrals arrive at run time as dynamic vectors and matrices; every call assembles
-//! the mass matrix of THEORY (T3) in the planar embedding of 5.1 block by block, evaluates the
+//! the mass matrix of theory (T3) in the planar embedding of 5.1 block by block, evaluates the
 //! velocity terms of (E1)–(E3) (i.e. (S2)) with dynamic matrix–vector products, and solves
-//! with nalgebra's dynamic Cholesky. Written from THEORY, not from the generated code.
+//! with nalgebra's dynamic Cholesky. Written from theory, not from the generated code.
 //! Loads: one couple `τ = u[0]` about z (`N = τ`, `Q = 0`), as the benchmark bodies declare.
 
 use crate::BeamIntegrals;
 use nalgebra::{Cholesky, DMatrix, DVector, Dyn};
 
-/// The planar beam of THEORY 5.1 with run-time integrals, in quasi-coordinates
+/// The planar beam of theory §5.1 with run-time integrals, in quasi-coordinates
 /// `y = (Rx, Ry, θ, q)`, `x = (Vx, Vy, ω, p)`, both of length `3 + n`.
 #[derive(Debug, Clone)]
 pub struct Assembled {

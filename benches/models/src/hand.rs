@@ -1,18 +1,18 @@
-//! The hand-derived model: THEORY (S2) written out by hand for speed with fixed-size matrices,
+//! The hand-derived model: theory (S2) written out by hand for speed with fixed-size matrices,
 //! generic over the mode count.
 //!
 //! Stable Rust cannot write `SMatrix<f64, {N + 3}, …>`, so the type carries both `N` (modes)
 //! and `NQ = N + 3` (coordinates), checked at compile time. It is written for general
 //! symmetric `M` and `K`, as (S2) states them: it does not know that mass-normalised
 //! clamped–free modes make both diagonal (the generator does, from the constants).
-//! Loads: one couple `τ = u[0]` about z (`N = τ`, `Q = 0`, THEORY 3.2), as the benchmark bodies
+//! Loads: one couple `τ = u[0]` about z (`N = τ`, `Q = 0`, theory §3.2), as the benchmark bodies
 //! declare.
 
 use crate::BeamIntegrals;
 use nalgebra::{SMatrix, SVector};
 use quasiflex_runtime::model::{FullModel, Momentum};
 
-/// The planar beam of THEORY 5.1, body frame at `x = 0`, in quasi-coordinates
+/// The planar beam of theory §5.1, body frame at `x = 0`, in quasi-coordinates
 /// `y = (Rx, Ry, θ, q)`, `x = (Vx, Vy, ω, p)`.
 #[derive(Debug, Clone)]
 pub struct Hand<const N: usize, const NQ: usize> {
@@ -130,7 +130,7 @@ impl<const N: usize, const NQ: usize> FullModel<NQ, NQ> for Hand<N, NQ> {
     }
 }
 
-/// The zero- and first-order terms of the same body (THEORY 4.4–4.5 applied to (S2) by hand:
+/// The zero- and first-order terms of the same body (theory §4.4–4.5 applied to (S2) by hand:
 /// `q = p = 0` for zero order, the derivatives of `E = M(y)ẋ − f` at that motion for first
 /// order). `x0 = (Vx0, Vy0, ω0)`, `xd0` its rate; first-order states `y1 = (Rx1, Ry1, θ1, q1)`,
 /// `x1 = (Vx1, Vy1, ω1, p1)`, with `M̂0 ẋ1 + D x1 + K̂ y1 = d`.

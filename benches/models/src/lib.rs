@@ -5,7 +5,7 @@
 //! at the clamped end, so S_o, Φ̄, Φ̃ ≠ 0, with 1 to 32 modes), their generated modules
 //! ([`generated`]), the run-time-assembled model ([`assembled`]: dynamic matrices, what a
 //! library without code generation does) and the hand-derived fixed-size model ([`hand`]).
-//! Both non-generated models are written from THEORY (S2), (T3), (E1)–(E3), never from the
+//! Both non-generated models are written from theory (S2), (T3), (E1)–(E3), never from the
 //! generated code, so that agreement is evidence. It must not contain physics other crates need.
 
 pub mod assembled;
@@ -15,7 +15,7 @@ use nalgebra::{SMatrix, SVector};
 use quasiflex_runtime::linalg::Factorization;
 use quasiflex_runtime::model::FullModel;
 
-/// The body integrals of a planar beam (THEORY S1), as plain arrays so that every model can be
+/// The body integrals of a planar beam (theory (S1), as plain arrays so that every model can be
 /// built from the same numbers. Units: kg, kg m, kg m², N/m.
 #[derive(Debug, Clone, Copy)]
 pub struct BeamIntegrals<const N: usize> {

@@ -1,6 +1,6 @@
 //! Generated, hand-derived and run-time-assembled models agree at random states: the hand and
 //! the assembled model are a third and fourth independent check of the generated terms
-//! (THEORY 7.4), on a body without mean axes where every (S2) term is non-zero.
+//! (theory §7.4), on a body without mean axes where every (S2) term is non-zero.
 
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use quasiflex_bench::assembled::Assembled;
@@ -128,7 +128,7 @@ fn body_has_no_mean_axes() {
 }
 
 /// The zero- and first-order terms: generated against hand-derived and run-time-assembled, at
-/// random rigid motions `(x0, ẋ0)` and torques (THEORY 4.4–4.5; the first-order mass matrix
+/// random rigid motions `(x0, ẋ0)` and torques (theory §4.4–4.5; the first-order mass matrix
 /// against the full mass matrix at `q = 0`).
 macro_rules! perturbation_terms_agree {
     ($name:ident, $beam:ident, $n:literal, $nq:literal) => {

@@ -1,11 +1,11 @@
-//! The quadratic foreshortening of a line body (THEORY 6.1, geometric stiffening).
+//! The quadratic foreshortening of a line body (theory §6.1, geometric stiffening).
 //!
 //! A point of the line at station `x` bends by `w = Σ φ_i q_i` and, because the line does not
 //! stretch, moves back along it by `u(x) = −½ qᵀ G(x) q` with
 //! `G_ij(x) = ∫_{x_o}^{x} φ_i'φ_j' dξ`, measured from the body-frame origin `x_o` (the point
 //! that the frame holds). Carried through the kinetic energy, the rigid acceleration field
 //! acting on this displacement is the axial pre-stress `N_0` of the zero-order motion, and its
-//! coefficient of `q` in the elastic rows is exactly THEORY (G1): `K_G q` with `N_0` integrated
+//! coefficient of `q` in the elastic rows is exactly theory (G1): `K_G q` with `N_0` integrated
 //! from each free end (from `b` for `x > x_o`, from `a` for `x < x_o`).
 
 use super::{BodyIntegrals, LoadPointKind};

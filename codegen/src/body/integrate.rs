@@ -107,7 +107,7 @@ pub fn integrate_variant(
     })
 }
 
-/// Evaluates, checks and integrates a declared body (THEORY 2.1 / S1). `source` is the text
+/// Evaluates, checks and integrates a declared body (theory §2.1 / S1). `source` is the text
 /// of the `.body` file the spans refer to. Every problem found before the integration
 /// proper is reported at once, each at its span.
 ///
@@ -472,7 +472,7 @@ pub fn integrate(spec: &BodySpec, source: &str) -> Result<BodyIntegrals, SourceE
         modes,
         foreshortening: None,
     };
-    // The named integrals of THEORY (S1), through `moment` so that structural zeros are exact.
+    // The named integrals of theory (S1), through `moment` so that structural zeros are exact.
     out.m = out.moment(0, &[]).0;
     out.s_o = out.moment(1, &[]).0;
     out.i_o = out.moment(2, &[]).0 + hub.1;

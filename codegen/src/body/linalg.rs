@@ -28,7 +28,7 @@ pub(crate) fn cholesky(a: &[Vec<f64>]) -> Option<Vec<Vec<f64>>> {
     Some(l)
 }
 
-/// The planar rigid-plus-elastic mass matrix M̂0 (THEORY 5.2) in body axes at q = 0, rows
+/// The planar rigid-plus-elastic mass matrix M̂0 (theory §5.2) in body axes at q = 0, rows
 /// (Rx, Ry, θ, q): [[m,0,0,0],[0,m,S_o,Φ̄],[0,S_o,I_o,Φ̃],[0,Φ̄ᵀ,Φ̃ᵀ,M]].
 pub(super) fn planar_mass_matrix(b: &BodyIntegrals) -> Vec<Vec<f64>> {
     let n = b.n_modes;

@@ -1,4 +1,4 @@
-//! Body integrals of a declared line body by composite Gauss–Legendre quadrature (THEORY 2.1,
+//! Body integrals of a declared line body by composite Gauss–Legendre quadrature (theory §2.1,
 //! planar form S1): parameters are evaluated, the body is checked (mass, stations, strain
 //! energy, independence of the admissible functions from the rigid motions), and the mass and
 //! stiffness integrals are summed over quadrature points that later stages can reuse. A
@@ -31,7 +31,7 @@ pub use spatial::{
 /// bounds the quadrature work (≈ 2100 points × n² for K) on absurd input.
 pub use crate::spec::MAX_MODES;
 
-/// Relative tolerance of the quadratic-form test on the strain energy (THEORY: e(0) = 0,
+/// Relative tolerance of the quadratic-form test on the strain energy (theory: e(0) = 0,
 /// e(2v) = 4e(v), polarisation consistent) and of station round-off at the line's ends.
 const QUADRATIC_TOL: f64 = 1e-12;
 
@@ -96,7 +96,7 @@ pub struct LoadPoint {
     pub kind: LoadPointKind,
 }
 
-/// The integrals of a planar line body (THEORY S1), with X = x − x_o the body-frame
+/// The integrals of a planar line body (theory (S1), with X = x − x_o the body-frame
 /// coordinate along the line and φ_i the admissible functions of the transverse field:
 /// m = ∫dm, S_o = ∫X dm, I_o = ∫X² dm + I_hub, Φ̄_i = ∫φ_i dm, Φ̃_i = ∫Xφ_i dm,
 /// M_ij = ∫φ_iφ_j dm, K_ij = ∫ d_iᵀ H(x) d_j dx with d_i = (φ_i, φ_i', φ_i'') and H the Hessian
@@ -129,7 +129,7 @@ pub struct BodyIntegrals {
     /// The admissible functions as integrated (beam modes mass-normalised), to evaluate at
     /// other stations of the line (line coordinate x, not body X).
     pub modes: ModeSet,
-    /// Geometric stiffening (THEORY 6.1): the foreshortening tables, when generated with it.
+    /// Geometric stiffening (theory §6.1): the foreshortening tables, when generated with it.
     pub foreshortening: Option<Foreshortening>,
 }
 

@@ -1,4 +1,4 @@
-//! Body integrals of a spatial body (THEORY 2.1, 2.5): a rigid hub with a full inertia tensor
+//! Body integrals of a spatial body (theory §2.1, 2.5): a rigid hub with a full inertia tensor
 //! and straight appendages, each a line along a body axis with transverse fields along the two
 //! axes across it, torsion about it and axial motion along it. Every appendage is sampled by
 //! composite Gauss–Legendre quadrature into mass points (`s0`, mass, the translational mode
@@ -35,7 +35,7 @@ pub struct SpatialPoint {
 }
 
 /// A section's polar mass moment about the line's axis (times its quadrature weight, kg m²)
-/// and its torsion `ψ = Σ psi[k] q_k` (THEORY 2.5: rotary inertia about the beam axis only).
+/// and its torsion `ψ = Σ psi[k] q_k` (theory §2.5: rotary inertia about the beam axis only).
 #[derive(Clone, Debug, PartialEq)]
 pub struct RotaryPoint {
     pub jp: f64,

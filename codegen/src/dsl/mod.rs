@@ -105,7 +105,7 @@
 //! least every field's own count, more coordinates than the body's own, more than every
 //! variant's count (a spatial body's `table` fields must then give their count).
 //! `stiffening: geometric;` asks for every module (the reference too) also with the geometric
-//! stiffening of THEORY 6.1 (module `<name>_stiff`): the quadratic foreshortening of the line,
+//! stiffening of theory §6.1 (module `<name>_stiff`): the quadratic foreshortening of the line,
 //! so that the axial pre-stress of the rigid motion stiffens bending in the full and the
 //! first-order equations.
 //!

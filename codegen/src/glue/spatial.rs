@@ -1,6 +1,6 @@
 //! The runtime glue of a generated spatial body (state layout `y = (R, e, q)`,
 //! `x = (V, ω, p)`, first order `y1 = (R1, π1, q1)`): model types and trait impls with the
-//! concrete sizes, the split and reconstruction of THEORY 4.6 with `C = C0 exp(π̃1)`, the
+//! concrete sizes, the split and reconstruction of theory §4.6 with `C = C0 exp(π̃1)`, the
 //! quaternion's projection, the validity samples, and the `Body` impl.
 
 use super::{Naming, STATIONS, lit, min_frequency};
@@ -351,7 +351,7 @@ pub fn emit_spatial_glue(
         }
     };
     let body_impls = quote! {
-        /// THEORY P12 and 4.6 in space: `R = R0 + R1`, `e = e0 ⊗ exp(π1/2)` (that is
+        /// theory (P12) and 4.6 in space: `R = R0 + R1`, `e = e0 ⊗ exp(π1/2)` (that is
         /// `C = C0 exp(π̃1)`), `q = q1`, `x = x0 + x1`; the split sends the rigid part to zero
         /// order and starts the first-order rigid perturbations at zero.
         impl #rt::Reconstruct<7, 6, #ny1_l, #nx1_l, #ny_l, #nx_l> for #ty {

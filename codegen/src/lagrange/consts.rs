@@ -120,7 +120,7 @@ impl<'b> Consts<'b> {
         id
     }
 
-    /// `∫ X^k Π φ_modes dm` as a named constant (THEORY S1 names where there is one).
+    /// `∫ X^k Π φ_modes dm` as a named constant (theory (S1) names where there is one).
     fn moment(&mut self, a: &mut Arena, k: u32, modes: &[usize]) -> Id {
         let (v, _) = self.planar().moment(k, modes);
         let mut ms = modes.to_vec();
@@ -192,7 +192,7 @@ impl PointSyms {
     }
 }
 
-/// The point's axial displacement `u = −½ Σ G_ij q_i q_j` of the foreshortening (THEORY 6.1),
+/// The point's axial displacement `u = −½ Σ G_ij q_i q_j` of the foreshortening (theory §6.1),
 /// or `None` for a body without geometric stiffening. `g` are the `G_ij` at the point, `n×n`.
 pub(super) fn foreshortening(a: &mut Arena, g: &[Id], q: &[Id]) -> Option<Id> {
     if g.is_empty() {

@@ -1,4 +1,4 @@
-//! The energies expanded in ε (THEORY 4.2) and the momenta, the quantities the run-time
+//! The energies expanded in ε (theory §4.2) and the momenta, the quantities the run-time
 //! monitors check.
 
 use super::consts::{Consts, PointSyms, integrate, truncate_degree};
@@ -8,7 +8,7 @@ use super::{Energies, Form};
 use crate::expr::{Arena, Id};
 use std::collections::BTreeMap;
 
-/// `T(z0 + ε z1)` and `V(z0 + ε z1)` expanded to second order in ε (THEORY 4.2).
+/// `T(z0 + ε z1)` and `V(z0 + ε z1)` expanded to second order in ε (theory §4.2).
 pub(super) fn expand_energies(
     a: &mut Arena,
     motion: RigidMotion,

@@ -1,6 +1,6 @@
 //! The split of one form of the equations into full, zero-order and first-order parts: the
 //! mass matrix and forcing read off by differentiation, the zero-order motion (`q0 = p0 = 0`)
-//! and the first order as the directional derivative at it (THEORY 4.7, rule 1).
+//! and the first order as the directional derivative at it (theory §4.7, rule 1).
 
 use super::rigid::RigidMotion;
 use super::{FirstOrder, Form, StateSyms, ZeroOrder};
@@ -20,7 +20,7 @@ fn jacobian(a: &mut Arena, rows: &[Id], vars: &[Sym]) -> Vec<Id> {
 
 /// The zero- and first-order symbols of a form: rigid ones suffixed `0`, all suffixed `1`
 /// (`theta` → `theta0`, `q_2` → `q1_2`); in space the first-order rigid coordinates are `R1` and
-/// the small rotation `π1` instead (THEORY 4.6).
+/// the small rotation `π1` instead (theory §4.6).
 fn order_syms(a: &mut Arena, motion: RigidMotion, s: &StateSyms) -> (StateSyms, StateSyms) {
     let sfx = |a: &mut Arena, v: &[Sym], order: &str| -> Vec<Sym> {
         v.iter()
@@ -158,7 +158,7 @@ pub(super) fn build_form(
         .collect();
     let zkin: Vec<Id> = a.subs_all(&kin[..nyr], &base);
 
-    // First order: D E(z0)[z1] (THEORY 4.7, rule 1).
+    // First order: D E(z0)[z1] (theory §4.7, rule 1).
     let residual: Vec<Id> = rows
         .iter()
         .map(|&r| a.linearize(r, &base, &dir).1)
@@ -210,7 +210,7 @@ pub(super) fn first_order_part(a: &mut Arena, motion: RigidMotion, form: &Form, 
     a.factor(ex)
 }
 
-/// `ẏ1 = (C0 (V1 + π1 × V0), ω1 − ω0 × π1, p1)` (THEORY 4.6).
+/// `ẏ1 = (C0 (V1 + π1 × V0), ω1 − ω0 × π1, p1)` (theory §4.6).
 fn spatial_first_kinematics(a: &mut Arena, z: &StateSyms, f: &StateSyms) -> Vec<Id> {
     let e0: Vec<Id> = z.y[3..7].iter().map(|&v| a.sym(v)).collect();
     let c0 = super::rigid::quaternion_matrix(a, &e0);

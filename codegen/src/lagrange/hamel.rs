@@ -1,4 +1,4 @@
-//! Lagrange's equations in quasi-coordinates (Hamel's form, THEORY L1–L3), written once in
+//! Lagrange's equations in quasi-coordinates (Hamel's form, theory (L1)–(L3)), written once in
 //! vector form for every motion kind:
 //!
 //! ```text

@@ -1,4 +1,4 @@
-//! Ordinary Lagrange equations in the inertial coordinates `(Rx, Ry, θ, q)` (THEORY S3): the
+//! Ordinary Lagrange equations in the inertial coordinates `(Rx, Ry, θ, q)` (theory (S3): the
 //! inertial position of a material point, its velocity by time differentiation, the kinetic
 //! energy, the generalised forces of the loads by virtual work, and the Lagrange rows.
 

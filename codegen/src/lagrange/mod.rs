@@ -3,16 +3,16 @@
 //! quasi-coordinate rows once in vector form).
 //!
 //! Nothing here is a transcribed formula: the kinetic energy is the integral of
-//! `½|v_P|²` over the material points, built from the kinematics of one point (THEORY 1.1–1.2)
+//! `½|v_P|²` over the material points, built from the kinematics of one point (theory §1.1–1.2)
 //! as a polynomial in the point's station `X` and mode values `φ_i`, and integrated monomial by
 //! monomial with the body's quadrature (`∫ X^a φ_i φ_j dm`, named constants). Generalised forces
 //! come from the virtual work of each declared load. The equations are then
-//! - ordinary Lagrange equations in the inertial coordinates `(Rx, Ry, θ, q)` (THEORY S3), and
-//! - Lagrange's equations in quasi-coordinates `(Vx, Vy, ω, p)` (THEORY L1–L3, planar),
+//! - ordinary Lagrange equations in the inertial coordinates `(Rx, Ry, θ, q)` (theory (S3), and
+//! - Lagrange's equations in quasi-coordinates `(Vx, Vy, ω, p)` (theory (L1)–(L3), planar),
 //!
 //! each split into zero order (rigid, `q0 = p0 = 0`, eq. 15 / S4), the elastic residual `d`
 //! (P4), and first order: the directional derivative of the full equations at the zero-order
-//! motion (THEORY 4.7 rule 1), whose matrices are read off by differentiation.
+//! motion (theory §4.7 rule 1), whose matrices are read off by differentiation.
 //!
 //! Files by concept: body constants and integrals over the body (`consts`), the derivation
 //! of both forms (`derive`), the zero/first-order split of a form (`form`), the build-time
@@ -68,7 +68,7 @@ pub struct ZeroOrder {
     /// 3×3, row-major.
     pub mass: Vec<Id>,
     pub forcing: Vec<Id>,
-    /// `d_q = Q0 − f_in`: the net modal load of the rigid motion (THEORY P4), `n` entries.
+    /// `d_q = Q0 − f_in`: the net modal load of the rigid motion (theory (P4), `n` entries.
     pub elastic_load: Vec<Id>,
     /// Kinematics `ẏ0 = S(y0) x0`.
     pub kinematics: Vec<Id>,
@@ -152,12 +152,12 @@ pub struct PlanarModel {
     /// quasi form.
     pub momentum: [Id; 3],
     /// The first-order part of `momentum` about the zero-order motion, in `(y0, x0, y1, x1)`
-    /// (THEORY C2): exact invariants of the free first-order system.
+    /// (theory (C2): exact invariants of the free first-order system.
     pub momentum_1: [Id; 3],
     /// Block elimination for the quasi full model, when its structure allows (it always does
     /// for planar bodies; `None` would mean the generic factorisation).
     pub schur: Option<SchurSolve>,
-    /// The whole perturbation right-hand side `[ẏ0; ẋ0; ẏ1; ẋ1]` (THEORY 4.10) in
+    /// The whole perturbation right-hand side `[ẏ0; ẋ0; ẏ1; ẋ1]` (theory §4.10) in
     /// `(y0, x0, y1, x1, u)`: `ẋ0 = M0⁻¹ f0` with the constant `M0` factored here and put in
     /// for the `ẋ0` that the first-order coefficients read, so that one function shares every
     /// subexpression of both orders (the attitude's sine and cosine, `ω0²`, the loads). `None`
@@ -167,7 +167,7 @@ pub struct PlanarModel {
     pub full_jacobian: FullJacobian,
 }
 
-/// Everything derived for a spatial body: the quasi-coordinate form only (THEORY 3: in space
+/// Everything derived for a spatial body: the quasi-coordinate form only (theory §3: in space
 /// the inertial Lagrange form has no use beside it), in the state layout
 /// `y = (R, e, q)`, `x = (V, ω, p)`, first order `y1 = (R1, π1, q1)`.
 #[derive(Debug)]

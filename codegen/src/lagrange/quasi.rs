@@ -1,4 +1,4 @@
-//! Lagrange's equations in quasi-coordinates (THEORY L1–L3 in the plane): the velocity of a
+//! Lagrange's equations in quasi-coordinates (theory (L1)–(L3) in the plane): the velocity of a
 //! material point in body components (K4), the kinetic and strain energies, the generalised
 //! forces of the loads by virtual power, the hybrid Lagrange rows in `(Vx, Vy, ω, p)` and the
 //! kinematics `ẏ(y, x)`.
@@ -69,14 +69,14 @@ pub(super) fn quasi_form(
         v
     });
     // With geometric stiffening the point also moves back along the line by the
-    // foreshortening u (THEORY 6.1): s = (X + u, w), and ṡ gains u̇ along x.
+    // foreshortening u (theory §6.1): s = (X + u, w), and ṡ gains u̇ along x.
     let gs = ids(a, &pts.g);
     let u_axial = foreshortening(a, &gs, q);
     let sx = match u_axial {
         Some(u) => a.add2(xp, u),
         None => xp,
     };
-    // v_P = V + ω × s + ṡ with s = (X, w), ṡ = Φ p: body components (THEORY K4).
+    // v_P = V + ω × s + ṡ with s = (X, w), ṡ = Φ p: body components (theory (K4).
     let ow = a.mul2(omega, w);
     let vpx = a.sub(vx, ow);
     let vpx = match u_axial {
@@ -128,7 +128,7 @@ pub(super) fn quasi_form(
                     ));
                 }
                 // Virtual power τ (ω + Σ φ_i'(x_P) p_i): the frame's rotation plus, for a
-                // couple applied at a station, the element's slope rotation (THEORY 3.2).
+                // couple applied at a station, the element's slope rotation (theory §3.2).
                 gen_quasi[2] = a.add2(gen_quasi[2], u);
                 let modal = couple_modal_load(a, c, &lp.name, at.as_ref(), u);
                 add_into(a, &mut gen_quasi[3..], &modal);
@@ -179,7 +179,7 @@ pub(super) fn quasi_form(
         }
     }
 
-    // Hybrid Lagrange equations (THEORY L1–L3), in vector form.
+    // Hybrid Lagrange equations (theory (L1)–(L3)), in vector form.
     let syms_all = StateSyms {
         y: qy.clone(),
         x: qx.clone(),

@@ -1,6 +1,6 @@
 //! The rigid motion of the body frame, per motion kind: its coordinates and quasi-velocities,
 //! the rotation `C(y)` from body to inertial components, the kinematics `ẏ = S(y) x`, and what
-//! the perturbation needs of the attitude (THEORY 4.6–4.7): the first-order coordinates, the
+//! the perturbation needs of the attitude (theory §4.6–4.7): the first-order coordinates, the
 //! direction in which the attitude is varied, and the first-order kinematics.
 //!
 //! The plane is the spatial case with `V_z = ω_x = ω_y = 0` and the attitude a single angle:

@@ -82,7 +82,7 @@ fn solve_with_factor(a: &mut Arena, l: &[Vec<f64>], b: &[Id]) -> Vec<Id> {
 }
 
 /// `ẋ1 = M̂0⁻¹ (d − D x1 − K y1)` of the quasi first-order equations, with the constant `M̂0`
-/// factored here (THEORY 4.5: "M̂0 factored once" — at build time), as expressions in
+/// factored here (theory §4.5: "M̂0 factored once" — at build time), as expressions in
 /// `(y0, x0, ẋ0, u, y1, x1)`; `None` if `M̂0` is not state-free or not positive definite.
 pub(super) fn first_order_accel(
     a: &mut Arena,

@@ -1,5 +1,5 @@
 //! The kinematics of a material point of a spatial body and what follows from it: the kinetic
-//! energy `½∫|v_P|² dm + ½∫(ω·D + ψ̇)² dJ_p` (THEORY 2.3, 2.5), the strain energy, the
+//! energy `½∫|v_P|² dm + ½∫(ω·D + ψ̇)² dJ_p` (theory §2.3, 2.5), the strain energy, the
 //! generalised forces of the loads by virtual power, and the momenta. The equations are then
 //! Hamel's rows of [`super::hamel`], the same as for the plane.
 
@@ -139,7 +139,7 @@ pub(super) fn spatial_quasi_form(
     let u_el = modal_vector(a, &body.mode_dirs, &phis, q);
     let s = add(a, &s0, &u_el);
     let sdot = modal_vector(a, &body.mode_dirs, &phis, p);
-    // v_P = V + ω × s + ṡ (body components, THEORY K4).
+    // v_P = V + ω × s + ṡ (body components, theory (K4).
     let wxs = cross(a, &w, &s);
     let vp: V3 = [0, 1, 2].map(|k| a.add(&[v[k], wxs[k], sdot[k]]));
     let t_trans = {
@@ -178,7 +178,7 @@ pub(super) fn spatial_quasi_form(
     };
     let cm = quaternion_matrix(a, e);
 
-    // Generalised forces by virtual power `F · ∂v/∂x_k` (THEORY 3.2).
+    // Generalised forces by virtual power `F · ∂v/∂x_k` (theory §3.2).
     let mut gen_quasi = vec![a.zero(); 6 + n];
     for (li, load) in body.loads.iter().enumerate() {
         let u = a.sym(load_syms[li]);

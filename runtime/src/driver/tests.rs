@@ -10,7 +10,7 @@ use std::ops::ControlFlow;
 
 /// Rigid planar body, origin `o` on the body x axis at distance `s/m` from the mass centre
 /// (first moment `S = s e_x`), inertia `i` about `o`; one load: torque about `o`.
-/// THEORY (S2) with `q = 0`, body components, `a_x = V̇x − ωVy`, `a_y = V̇y + ωVx`:
+/// theory (S2) with `q = 0`, body components, `a_x = V̇x − ωVy`, `a_y = V̇y + ωVx`:
 /// `m a_x − s ω² = 0`, `m a_y + s ω̇ = 0`, `s a_y + i ω̇ = M`.
 /// `y = (Rx, Ry, θ)`, `x = (Vx, Vy, ω)`.
 struct RigidPlanar {

@@ -29,7 +29,7 @@ fn kepler_start(e: f64) -> Vector4<f64> {
 }
 
 /// Torque-free rigid body in principal axes (Euler): `J ω̇ = −ω × J ω`. Invariants:
-/// `E = ½ ωᵀ J ω` and `|H| = |J ω|`. `J = diag(2.5, 5, 6.5)` (THEORY 6.3); spin about the
+/// `E = ½ ωᵀ J ω` and `|H| = |J ω|`. `J = diag(2.5, 5, 6.5)` (theory §6.3); spin about the
 /// intermediate axis flips periodically.
 struct Euler {
     j: Vector3<f64>,

@@ -176,7 +176,7 @@ impl Initial {
     }
 }
 
-/// The full spatial state `(y, x)` of a scene's initial block, in the layout of issue 12:
+/// The full spatial state `(y, x)` of a scene's initial block, in the spatial state layout:
 /// `y = (R, e, q)` (`7 + n_modes`), `x = (V, ω, p)` (`6 + n_modes`), `e` the unit quaternion of
 /// [`Initial::unit_quaternion`]. Missing components are zero; `q` and `p` are the modal state
 /// (as [`Scene::initial_q`] and [`Scene::initial_p`] expand it). Generated spatial glue calls

@@ -141,7 +141,7 @@ fn spatial_relinearisation_keeps_the_total_state_and_its_rates() {
         stiffening: false,
     };
     let mut spectra =
-        Spectra::<Toy, 6, 6>::new::<7, 6>(Toy, &LoadSet::new(Vec::new()), &info).unwrap();
+        Spectra::<Toy, 6, 6>::new::<7, 6>(Toy, &LoadSet::new(Vec::new()), &info, 0.0).unwrap();
     let mut e0 = [0.8, 0.3, -0.4, 0.2];
     quat_normalise(&mut e0);
     let y0 = SVector::<f64, 7>::from([1.0, -2.0, 0.5, e0[0], e0[1], e0[2], e0[3]]);

@@ -5,7 +5,7 @@
 //!
 //! Why it is a witness: rotations and displacements of the nodes are exact (nothing is
 //! linearised about a reference frame), only the strains are small. The centrifugal tension
-//! and the geometric stiffening it causes (THEORY 6.1, `K_G`) come out of the element
+//! and the geometric stiffening it causes (theory §6.1, `K_G`) come out of the element
 //! kinematics by themselves, so the spin-up benchmark (Kane, Ryan & Banerjee 1987; Simo &
 //! Vu-Quoc 1986) can be solved without the modal field (K1) whose missing `K_G` makes the
 //! linear modal model diverge.

@@ -154,7 +154,7 @@ fn first_frequency_matches_euler_bernoulli() {
 /// 10 elements, dt = 0.005 s, 20 s), frequency in the hub frame. In the plane of rotation
 /// the centrifugal softening −Ω²M partly cancels the tension stiffening, so Southwell's
 /// cantilever coefficient 1.193 (hub radius 0) becomes 0.193: `ω² ≈ ω0² + 0.193 Ω²`
-/// (THEORY 6.1, "(k − 1)Ω² in-plane"; the 1.193 applies to out-of-plane bending).
+/// (theory §6.1, "(k − 1)Ω² in-plane"; the 1.193 applies to out-of-plane bending).
 /// Measured: Ω = 2: 3.8915 rad/s vs Southwell 3.8980 (−0.17 %); Ω = 4: 4.1440 vs 4.1846
 /// (−0.97 %; Southwell is a Rayleigh upper estimate whose error grows with Ω). Without
 /// tension stiffening, `ω² = ω0² − Ω²` would diverge at Ω = ω0 = 3.80.

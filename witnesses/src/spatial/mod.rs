@@ -2,7 +2,7 @@
 //! quasi-coordinates, no Lagrangian and no body integrals. The independent witness for the
 //! generated spatial models (the planar one is [`super::dalembert`]).
 //!
-//! State layout (issue 12's contract): `y = (R, e, q)` with `e` a unit quaternion, scalar
+//! State layout (the runtime's contract): `y = (R, e, q)` with `e` a unit quaternion, scalar
 //! first, `C(e)` body → inertial; `x = (V, ω, p)` in body components, `p = q̇`. Rows of every
 //! residual are in the order of `x`: force, moment about the body origin `O`, elastic.
 //!
@@ -27,7 +27,7 @@ pub struct MassPoint {
     pub modes: Vec<V3>,
 }
 
-/// A section's rotary inertia about its beam axis (THEORY 2.5): polar moment `jp` (already
+/// A section's rotary inertia about its beam axis (theory §2.5): polar moment `jp` (already
 /// times its quadrature weight) about the unit body direction `axis`, twisted by `Σ psi_i q_i`.
 /// Angular velocity `ω + (Σ psi_i p_i) axis`, inertia tensor `jp axis axisᵀ`.
 #[derive(Clone, Debug, PartialEq)]
@@ -557,7 +557,7 @@ pub fn axisymmetric_precession(i_t: f64, i_a: f64, w0: V3, t: f64) -> V3 {
     [w0[0] * c - w0[1] * s, w0[0] * s + w0[1] * c, w0[2]]
 }
 
-/// THEORY 6.3: growth rate of a small perturbation of steady spin `w2` about principal axis 2,
+/// theory §6.3: growth rate of a small perturbation of steady spin `w2` about principal axis 2,
 /// `λ = |w2| √((i2 − i1)(i3 − i2)/(i1 i3))`; 0 when axis 2 is the minor or major axis
 /// (the linearised motion is then oscillatory).
 pub fn intermediate_axis_growth(i1: f64, i2: f64, i3: f64, w2: f64) -> f64 {

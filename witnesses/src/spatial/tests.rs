@@ -261,7 +261,7 @@ fn with(v: &[f64], i: usize, d: f64) -> Vec<f64> {
     w
 }
 
-/// Independent of the d'Alembert sums row by row: Hamel's equations (THEORY L5)
+/// Independent of the d'Alembert sums row by row: Hamel's equations (theory (L5)
 /// `d/dt ∂T/∂x + G(x) ∂T/∂x − [0; 0; ∂T/∂q] + Kq − Q` with every derivative of `T` by
 /// finite differences of [`energy`] (T is quadratic in x and in q, so the stencils below are
 /// exact up to rounding). Also `M` = the Hessian of `T` in `x`.
@@ -708,7 +708,7 @@ fn axisymmetric_precession_matches_euler_equations() {
     assert!(d < 1e-14, "{d:e}");
 }
 
-/// THEORY 6.3's λ against the eigenvalues of the linearised Euler equations (Jacobian of
+/// theory §6.3's λ against the eigenvalues of the linearised Euler equations (Jacobian of
 /// `euler_rigid_rates` by central differences, exact for a quadratic) and the growth of RK4
 /// from a small perturbation.
 #[test]

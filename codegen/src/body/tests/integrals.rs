@@ -2,7 +2,7 @@
 
 use super::*;
 
-/// THEORY 7.5: L = ρA = EI = 1, origin at x = 0, φ_i = x^{i+1}.
+/// theory §7.5: L = ρA = EI = 1, origin at x = 0, φ_i = x^{i+1}.
 #[test]
 fn theory_7_5_reference_data() {
     let spec = beam(
@@ -46,7 +46,7 @@ fn theory_7_5_reference_data() {
     assert!((v - 1.0 / 8.0).abs() < tol); // ∫ x² x² x³ dx
 }
 
-/// THEORY 7.5: the free body's lowest elastic frequency with the three polynomial
+/// theory §7.5: the free body's lowest elastic frequency with the three polynomial
 /// functions is 22.564 (Ritz value above the exact 22.373): eigenvalues of (K, M_s) with
 /// the rigid motions condensed out, M_s = M − [Φ̄;Φ̃]ᵀ [[m, S_o],[S_o, I_o]]⁻¹ [Φ̄;Φ̃].
 #[test]

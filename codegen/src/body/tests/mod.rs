@@ -1,4 +1,4 @@
-//! Closed forms (THEORY 7.5, uniform beams), frequencies against the beam equations, point
+//! Closed forms (theory §7.5, uniform beams), frequencies against the beam equations, point
 //! masses, and the position of every error; shared builders of specs here.
 
 mod errors;
