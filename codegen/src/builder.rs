@@ -284,9 +284,21 @@ impl Builder {
         // Each module, its generation time and whether it is a reference.
         let mut emitted: Vec<(Emitted, f64, bool)> = Vec::new();
         let mut modules: BTreeMap<String, PathBuf> = BTreeMap::new();
-        for path in &files {
-            match self.generate_file(path, &mut modules) {
-                Ok(mut e) => emitted.append(&mut e),
+        for (path, result) in files.iter().zip(self.generate_files(&files)) {
+            match result {
+                Ok(mut e) => {
+                    for (m, ..) in &e {
+                        let module = m.naming.module.clone();
+                        if let Some(first) = modules.insert(module.clone(), path.clone()) {
+                            errors.push(BuildError::DuplicateModule {
+                                module,
+                                first,
+                                second: path.clone(),
+                            });
+                        }
+                    }
+                    emitted.append(&mut e);
+                }
                 Err(e) => errors.push(e),
             }
         }
@@ -324,12 +336,46 @@ impl Builder {
         Ok(out)
     }
 
-    /// One body file and its variants (declared in the file or given to the builder).
-    fn generate_file(
+    /// Every body file generated on as many threads as the machine has (a file at a time,
+    /// the next file to whichever thread is free), the results in the files' order: the
+    /// output does not depend on the threads.
+    #[allow(clippy::type_complexity)]
+    fn generate_files(
         &self,
-        path: &Path,
-        modules: &mut BTreeMap<String, PathBuf>,
-    ) -> Result<Vec<(Emitted, f64, bool)>, BuildError> {
+        files: &[PathBuf],
+    ) -> Vec<Result<Vec<(Emitted, f64, bool)>, BuildError>> {
+        let threads = std::thread::available_parallelism()
+            .map_or(1, |n| n.get())
+            .min(files.len())
+            .max(1);
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let mut done: Vec<(usize, Result<Vec<(Emitted, f64, bool)>, BuildError>)> =
+            std::thread::scope(|scope| {
+                let workers: Vec<_> = (0..threads)
+                    .map(|_| {
+                        scope.spawn(|| {
+                            let mut mine = Vec::new();
+                            loop {
+                                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                let Some(path) = files.get(i) else {
+                                    return mine;
+                                };
+                                mine.push((i, self.generate_file(path)));
+                            }
+                        })
+                    })
+                    .collect();
+                workers
+                    .into_iter()
+                    .flat_map(|w| w.join().expect("a generator thread panicked"))
+                    .collect()
+            });
+        done.sort_by_key(|(i, _)| *i);
+        done.into_iter().map(|(_, r)| r).collect()
+    }
+
+    /// One body file and its variants (declared in the file or given to the builder).
+    fn generate_file(&self, path: &Path) -> Result<Vec<(Emitted, f64, bool)>, BuildError> {
         let start = Instant::now();
         let source = Source::read(path)?;
         if let Declared::Spatial(mut spec) = source.parse_declared()? {
@@ -347,7 +393,7 @@ impl Builder {
                 (&mut spec.orders, spec.orders_span),
                 &mut spec.reference,
             )?;
-            return self.generate_spatial(path, source, spec, modules, start);
+            return self.generate_spatial(path, source, spec, start);
         }
         let mut parsed = source.parse()?;
         let spec = &mut parsed.spec;
@@ -408,13 +454,6 @@ impl Builder {
             } else {
                 derived.emit()?
             };
-            if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
-                return Err(BuildError::DuplicateModule {
-                    module: e.naming.module.clone(),
-                    first: prev,
-                    second: path.to_path_buf(),
-                });
-            }
             out.push((e, t.elapsed().as_secs_f64(), is_ref));
         }
         Ok(out)
@@ -530,7 +569,6 @@ impl Builder {
         path: &Path,
         source: Source,
         spec: crate::spec::SpatialBodySpec,
-        modules: &mut BTreeMap<String, PathBuf>,
         start: Instant,
     ) -> Result<Vec<(Emitted, f64, bool)>, BuildError> {
         let mut counts: Vec<Option<usize>> = vec![None];
@@ -556,13 +594,6 @@ impl Builder {
             } else {
                 derived.emit()?
             };
-            if let Some(prev) = modules.insert(e.naming.module.clone(), path.to_path_buf()) {
-                return Err(BuildError::DuplicateModule {
-                    module: e.naming.module.clone(),
-                    first: prev,
-                    second: path.to_path_buf(),
-                });
-            }
             out.push((e, t.elapsed().as_secs_f64(), is_ref));
         }
         Ok(out)

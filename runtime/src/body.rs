@@ -91,33 +91,30 @@ impl BodyInfo {
         )
     }
 
-    /// `max_s |Σ_k table[s][k] q_k|` over the stations. Each station's sum runs over `k` in
-    /// order, as a plain sum would, but the stations are summed side by side: independent
-    /// accumulators instead of one chain of dependent additions per station (about five times
-    /// faster at 33 stations and 16 modes, and the same bits).
+    /// `max_s |Σ_k table[s][k] q_k|` over the stations, each station's sum in four interleaved
+    /// partial sums (independent additions the processor overlaps, instead of one dependent
+    /// chain of `n`): a monitor's measure, equal to the plain sum to rounding.
     fn max_field(&self, table: &[f64], q: &[f64]) -> f64 {
-        const LANES: usize = 8;
         let n = self.n_modes.max(1);
-        let stations = self.stations.len().min(table.len() / n);
-        let modes = n.min(q.len());
+        let q = &q[..n.min(q.len())];
         let mut worst = 0.0_f64;
-        for first in (0..stations).step_by(LANES) {
-            let lanes = LANES.min(stations - first);
-            let mut acc = [-0.0_f64; LANES];
-            for (k, qk) in q.iter().enumerate().take(modes) {
-                for (j, a) in acc.iter_mut().enumerate().take(lanes) {
-                    *a += table[(first + j) * n + k] * qk;
+        for row in table.chunks_exact(n).take(self.stations.len()) {
+            let mut part = [0.0_f64; 4];
+            let (rows, qs) = (row.chunks_exact(4), q.chunks_exact(4));
+            let (row_rest, q_rest) = (rows.remainder(), qs.remainder());
+            for (r, qk) in rows.zip(qs) {
+                for i in 0..4 {
+                    part[i] += r[i] * qk[i];
                 }
             }
-            for a in &acc[..lanes] {
-                let v = a.abs();
-                // NaN is kept: a bad state never reads as small.
-                worst = if v.is_nan() || worst.is_nan() {
-                    f64::NAN
-                } else {
-                    worst.max(v)
-                };
-            }
+            let tail: f64 = row_rest.iter().zip(q_rest).map(|(r, q)| r * q).sum();
+            let v = ((part[0] + part[1]) + (part[2] + part[3]) + tail).abs();
+            // NaN is kept: a bad state never reads as small.
+            worst = if v.is_nan() || worst.is_nan() {
+                f64::NAN
+            } else {
+                worst.max(v)
+            };
         }
         worst
     }
@@ -322,10 +319,10 @@ mod tests {
         Box::leak(v.into_boxed_slice())
     }
 
-    /// The side-by-side sums are the plain per-station sums bit for bit (any station count,
-    /// full and partial blocks), and a NaN anywhere is NaN.
+    /// The interleaved sums are the plain per-station sums to rounding (mode counts with and
+    /// without a remainder), and a NaN anywhere is NaN.
     #[test]
-    fn deformation_is_the_plain_maximum_bit_for_bit() {
+    fn deformation_is_the_plain_maximum() {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
             seed ^= seed << 13;
@@ -342,8 +339,12 @@ mod tests {
                 .fold(0.0_f64, f64::max);
             let body = info(leak(vec![0.0; stations]), leak(shapes), n);
             let (deflection, slope) = body.deformation(&q);
-            assert_eq!(deflection.to_bits(), plain.to_bits(), "{stations} × {n}");
-            assert_eq!(slope.to_bits(), plain.to_bits());
+            let scale: f64 = q.iter().map(|v| v.abs()).sum();
+            assert!(
+                (deflection - plain).abs() <= 4.0 * f64::EPSILON * scale,
+                "{stations} × {n}: {deflection} vs {plain}"
+            );
+            assert_eq!(slope, deflection);
             let mut bad = q.clone();
             bad[n - 1] = f64::NAN;
             assert!(body.deformation(&bad).0.is_nan());

@@ -386,28 +386,41 @@ impl ValidityMonitor {
     /// ([`ValidityThresholds::restart_reason`]), so it is not reported then.
     pub fn observe(&mut self, t: f64, s: &ValiditySample) -> Vec<Violation> {
         let th = self.thresholds;
-        let mut measured = vec![
-            (
+        let rate_ratio = self.rate_ratio(s);
+        let spin = self
+            .spin_frequency
+            .map(|w1| (ValidityReason::Spin, (s.omega0 / w1).powi(2), th.spin_ratio));
+        let rotation = (th.action != ValidityAction::Relinearise).then_some((
+            ValidityReason::Rotation,
+            s.rotation1,
+            th.rotation,
+        ));
+        let measured = [
+            Some((
                 ValidityReason::Deflection,
                 s.deflection_ratio,
                 th.deflection_ratio,
-            ),
-            (ValidityReason::Slope, s.slope, th.slope),
+            )),
+            Some((ValidityReason::Slope, s.slope, th.slope)),
+            Some((ValidityReason::RateRatio, rate_ratio, th.rate_ratio)),
+            rotation,
+            spin,
         ];
-        measured.push((ValidityReason::RateRatio, self.rate_ratio(s), th.rate_ratio));
-        if th.action != ValidityAction::Relinearise {
-            measured.push((ValidityReason::Rotation, s.rotation1, th.rotation));
-        }
-        if let Some(w1) = self.spin_frequency {
-            measured.push((ValidityReason::Spin, (s.omega0 / w1).powi(2), th.spin_ratio));
-        }
-        let worst = [self.rate_ratio(s), s.rotation1, s.deflection_ratio];
+        let worst = [rate_ratio, s.rotation1, s.deflection_ratio];
         for (w, v) in self.worst.iter_mut().zip(worst) {
             // NaN counts as a violation: an invalid state is never silently valid.
             *w = if v.is_nan() { f64::NAN } else { w.max(v) };
         }
+        // Nothing is allocated unless a measure crosses its bound (the common case is none).
+        let crossed = |m: &Option<(ValidityReason, f64, f64)>| {
+            m.is_some_and(|(_, value, threshold)| value.is_nan() || value > threshold)
+        };
+        if !measured.iter().any(crossed) {
+            return Vec::new();
+        }
         measured
             .into_iter()
+            .flatten()
             .filter_map(|(reason, value, threshold)| {
                 self.report(Violation {
                     t,

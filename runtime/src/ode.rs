@@ -303,6 +303,46 @@ pub trait Solver<const N: usize> {
     fn advance_to(&mut self, t: f64) -> Result<SVector<f64, N>, IntegrateError>;
 }
 
+/// The [`Solver`] methods that only read or move what every solver holds by the same names
+/// (`sys`, `t`, `y`, `t_stop`, `stats`, `factorizations0`: the system's factorisation count
+/// at the start, since its counter runs over the system's whole life).
+macro_rules! common_solver_methods {
+    () => {
+        fn time(&self) -> f64 {
+            self.t
+        }
+
+        fn state(&self) -> &SVector<f64, N> {
+            &self.y
+        }
+
+        fn stats(&self) -> Stats {
+            let mut stats = self.stats;
+            stats.factorizations += self.sys.factorizations() - self.factorizations0;
+            stats
+        }
+
+        fn system(&self) -> &S {
+            &self.sys
+        }
+
+        fn system_mut(&mut self) -> &mut S {
+            &mut self.sys
+        }
+
+        fn stop_time(&self) -> f64 {
+            self.t_stop
+        }
+
+        fn set_stop_time(&mut self, t_stop: f64) -> Result<(), IntegrateError> {
+            check_request(t_stop, self.t)?;
+            self.t_stop = t_stop;
+            Ok(())
+        }
+    };
+}
+use common_solver_methods;
+
 /// An integrator: settings from which a [`Solver`] starts.
 pub trait Integrator {
     /// The solver it starts on a system `S` of `N` states.

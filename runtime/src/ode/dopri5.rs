@@ -130,8 +130,19 @@ pub(crate) struct Dp5Step<const N: usize> {
     pub k: [SVector<f64, N>; 7],
 }
 
+impl<const N: usize> Dp5Step<N> {
+    fn zeros() -> Self {
+        Self {
+            y1: SVector::zeros(),
+            err: SVector::zeros(),
+            k: [SVector::zeros(); 7],
+        }
+    }
+}
+
 /// Attempt one step of size `h` from `(t, y)` with `k1 = F(t, y)`; `k[6] = F(t + h, y1)` (FSAL).
 /// On a right-hand-side failure returns the error and the stage time.
+#[cfg(test)]
 pub(crate) fn dp5_step<const N: usize, S: OdeSystem<N>>(
     sys: &mut S,
     t: f64,
@@ -139,7 +150,23 @@ pub(crate) fn dp5_step<const N: usize, S: OdeSystem<N>>(
     k1: &SVector<f64, N>,
     h: f64,
 ) -> Result<Dp5Step<N>, (RhsError, f64)> {
-    let mut k = [*k1; 7];
+    let mut out = Dp5Step::zeros();
+    dp5_step_into(sys, t, y, k1, h, &mut out)?;
+    Ok(out)
+}
+
+/// [`dp5_step`] into a buffer the solver keeps (a step's stages are 9 state vectors: moving
+/// them into place each step cost 3 % of a Dormand–Prince run).
+fn dp5_step_into<const N: usize, S: OdeSystem<N>>(
+    sys: &mut S,
+    t: f64,
+    y: &SVector<f64, N>,
+    k1: &SVector<f64, N>,
+    h: f64,
+    out: &mut Dp5Step<N>,
+) -> Result<(), (RhsError, f64)> {
+    let k = &mut out.k;
+    k[0] = *k1;
     let stage = |sys: &mut S, tc: f64, yc: SVector<f64, N>, out: &mut SVector<f64, N>| {
         sys.rhs(tc, &yc, out).map_err(|e| (e, tc))
     };
@@ -170,8 +197,9 @@ pub(crate) fn dp5_step<const N: usize, S: OdeSystem<N>>(
     )?;
     let y1 = y + (k1 * A71 + *k3 * A73 + *k4 * A74 + *k5 * A75 + *k6 * A76) * h;
     stage(sys, t + h, y1, k7)?;
-    let err = (k1 * E1 + *k3 * E3 + *k4 * E4 + *k5 * E5 + *k6 * E6 + *k7 * E7) * h;
-    Ok(Dp5Step { y1, err, k })
+    out.err = (k1 * E1 + *k3 * E3 + *k4 * E4 + *k5 * E5 + *k6 * E6 + *k7 * E7) * h;
+    out.y1 = y1;
+    Ok(())
 }
 
 /// Hairer's continuous extension: state at `t + θh`, `θ ∈ [0, 1]`, order 4 (exact at θ = 0, 1).
@@ -244,7 +272,7 @@ struct LastStep<const N: usize> {
     y: SVector<f64, N>,
     /// Its stages; `y1` is the end state projected but not flushed, the value reported at the
     /// step's end.
-    step: Dp5Step<N>,
+    step: Box<Dp5Step<N>>,
     /// Its length as taken (into a breakpoint: up to the float before it).
     h: f64,
 }
@@ -274,6 +302,8 @@ pub struct Dopri5Solver<const N: usize, S> {
     /// reported instead of StepSizeTooSmall when the step shrinks to nothing because of it.
     failure: Option<IntegrateError>,
     last: Option<LastStep<N>>,
+    /// The trial step's buffer; swapped with the last step's when accepted.
+    trial: Box<Dp5Step<N>>,
 }
 
 impl<const N: usize, S: OdeSystem<N>> Dopri5Solver<N, S> {
@@ -326,37 +356,7 @@ impl<const N: usize, S: OdeSystem<N>> Dopri5Solver<N, S> {
 impl<const N: usize, S: OdeSystem<N>> Solver<N> for Dopri5Solver<N, S> {
     type System = S;
 
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    fn state(&self) -> &SVector<f64, N> {
-        &self.y
-    }
-
-    fn stats(&self) -> Stats {
-        let mut stats = self.stats;
-        stats.factorizations += self.sys.factorizations() - self.factorizations0;
-        stats
-    }
-
-    fn system(&self) -> &S {
-        &self.sys
-    }
-
-    fn system_mut(&mut self) -> &mut S {
-        &mut self.sys
-    }
-
-    fn stop_time(&self) -> f64 {
-        self.t_stop
-    }
-
-    fn set_stop_time(&mut self, t_stop: f64) -> Result<(), IntegrateError> {
-        check_request(t_stop, self.t)?;
-        self.t_stop = t_stop;
-        Ok(())
-    }
+    super::common_solver_methods!();
 
     fn set_state(&mut self, t: f64, y: SVector<f64, N>) -> Result<(), IntegrateError> {
         check_start(t, &y)?;
@@ -421,11 +421,8 @@ impl<const N: usize, S: OdeSystem<N>> Solver<N> for Dopri5Solver<N, S> {
                 return Err(e);
             }
 
-            let step = match dp5_step(&mut self.sys, t, &self.y, &k1, h) {
-                Ok(step) => {
-                    self.stats.rhs_evals += 6;
-                    step
-                }
+            match dp5_step_into(&mut self.sys, t, &self.y, &k1, h, &mut self.trial) {
+                Ok(()) => self.stats.rhs_evals += 6,
                 Err((e, tc)) => {
                     // A trial stage may leave the region where the model is defined (e.g. a
                     // blow-up with a too-large step): retry smaller, report if it persists.
@@ -435,8 +432,8 @@ impl<const N: usize, S: OdeSystem<N>> Solver<N> for Dopri5Solver<N, S> {
                     self.h = Some(h);
                     continue;
                 }
-            };
-
+            }
+            let step = &mut self.trial;
             let y = &self.y;
             let sc = SVector::<f64, N>::from_fn(|i, _| {
                 s.atol + s.rtol * y[i].abs().max(step.y1[i].abs())
@@ -459,24 +456,32 @@ impl<const N: usize, S: OdeSystem<N>> Solver<N> for Dopri5Solver<N, S> {
             self.stage_failures = 0;
             self.failure = None;
             if err <= 1.0 {
-                let mut step = step;
                 // Projected before it is reported, so that the state reported at the step's
                 // end is the one the next step starts from; the dense output between
                 // interpolates towards it. The FSAL stage `k7` stays the one at the
                 // unprojected end: the two differ by the projection, which is within the
                 // tolerance, and a fresh evaluation would cost a seventh right-hand side.
-                project_step(&mut self.sys, &mut step.y1, &mut self.stats);
+                project_step(&mut self.sys, &mut self.trial.y1, &mut self.stats);
                 let t_new = if at_target { target } else { t + h };
-                let mut y_new = step.y1;
+                let mut y_new = self.trial.y1;
                 flush_subnormals(&mut y_new);
-                k1 = step.k[6];
+                k1 = self.trial.k[6];
                 let y_old = std::mem::replace(&mut self.y, y_new);
-                self.last = Some(LastStep {
-                    t,
-                    y: y_old,
-                    step,
-                    h,
-                });
+                match &mut self.last {
+                    Some(last) => {
+                        std::mem::swap(&mut last.step, &mut self.trial);
+                        (last.t, last.y, last.h) = (t, y_old, h);
+                    }
+                    None => {
+                        let step = std::mem::replace(&mut self.trial, Box::new(Dp5Step::zeros()));
+                        self.last = Some(LastStep {
+                            t,
+                            y: y_old,
+                            step,
+                            h,
+                        });
+                    }
+                }
                 self.t = t_new;
                 if at_stop {
                     // The first stage of the next step sees the loads after the jump.
@@ -579,6 +584,7 @@ impl Integrator for Dopri5 {
             stage_failures: 0,
             failure: None,
             last: None,
+            trial: Box::new(Dp5Step::zeros()),
         })
     }
 }

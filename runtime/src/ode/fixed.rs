@@ -227,37 +227,7 @@ impl<const N: usize, S: OdeSystem<N>, M: FixedMethod<N, S>> FixedStep<N, S, M> {
 impl<const N: usize, S: OdeSystem<N>, M: FixedMethod<N, S>> Solver<N> for FixedStep<N, S, M> {
     type System = S;
 
-    fn time(&self) -> f64 {
-        self.t
-    }
-
-    fn state(&self) -> &SVector<f64, N> {
-        &self.y
-    }
-
-    fn stats(&self) -> Stats {
-        let mut stats = self.stats;
-        stats.factorizations += self.sys.factorizations() - self.factorizations0;
-        stats
-    }
-
-    fn system(&self) -> &S {
-        &self.sys
-    }
-
-    fn system_mut(&mut self) -> &mut S {
-        &mut self.sys
-    }
-
-    fn stop_time(&self) -> f64 {
-        self.t_stop
-    }
-
-    fn set_stop_time(&mut self, t_stop: f64) -> Result<(), IntegrateError> {
-        check_request(t_stop, self.t)?;
-        self.t_stop = t_stop;
-        Ok(())
-    }
+    super::common_solver_methods!();
 
     fn set_state(&mut self, t: f64, y: SVector<f64, N>) -> Result<(), IntegrateError> {
         check_start(t, &y)?;
