@@ -103,6 +103,11 @@ impl BodyInfo {
             let (rows, qs) = (row.chunks_exact(4), q.chunks_exact(4));
             let (row_rest, q_rest) = (rows.remainder(), qs.remainder());
             for (r, qk) in rows.zip(qs) {
+                // Fixed-size views: no bounds checks, so the four lanes vectorise.
+                let (r, qk): (&[f64; 4], &[f64; 4]) = (
+                    r.try_into().expect("a chunk of four"),
+                    qk.try_into().expect("a chunk of four"),
+                );
                 for i in 0..4 {
                     part[i] += r[i] * qk[i];
                 }
