@@ -517,16 +517,13 @@ mod tests {
         assert!(m.observe(0.0, &rest).is_empty());
     }
 
-    /// The spectral gate's ratio: the shipped slew's largest rates against the 16-mode beam's
-    /// first frequency are far below the gate, a spin at the first frequency is at 1, and the
-    /// origin's acceleration counts with its centripetal part.
-    #[test]
-    fn the_driving_ratio_measures_the_rigid_motion_against_the_first_frequency() {
-        let planar = crate::BodyInfo {
-            name: "beam",
-            base: "beam",
-            declared: "Beam",
-            source: "beam.body",
+    /// A planar body described by its length, first elastic frequency and stiffening alone.
+    fn rigid_planar(length: f64, first_frequency: f64, stiffening: bool) -> crate::BodyInfo {
+        crate::BodyInfo {
+            name: "body",
+            base: "body",
+            declared: "Body",
+            source: "body.body",
             motion: crate::MotionKind::Planar,
             n_modes: 0,
             rigid_coordinates: 3,
@@ -534,14 +531,22 @@ mod tests {
             coordinates: &[],
             velocities: &[],
             loads: &[],
-            length: 2.0,
+            length,
             stations: &[],
             mode_shapes: &[],
             tip_modes: &[],
             mode_slopes: &[],
-            first_frequency: 90.0,
-            stiffening: false,
-        };
+            first_frequency,
+            stiffening,
+        }
+    }
+
+    /// The spectral gate's ratio: the shipped slew's largest rates against the 16-mode beam's
+    /// first frequency are far below the gate, a spin at the first frequency is at 1, and the
+    /// origin's acceleration counts with its centripetal part.
+    #[test]
+    fn the_driving_ratio_measures_the_rigid_motion_against_the_first_frequency() {
+        let planar = rigid_planar(2.0, 90.0, false);
         let slew = driving_ratio(&planar, &[0.0, 0.0, 1.0], &[0.0, 0.0, 0.5]);
         assert!((slew - 1.5 / 8100.0).abs() < 1e-15, "{slew}");
         assert!(slew < ValidityThresholds::default().spectral_gate);
@@ -572,26 +577,7 @@ mod tests {
     /// the fixed 1e-3 rad/s floor alarmed at 0.44), a crossing at a tenth of the frequency.
     #[test]
     fn the_rate_ratio_is_defined_from_rest() {
-        let info = crate::BodyInfo {
-            name: "arm",
-            base: "arm",
-            declared: "Arm",
-            source: "arm.body",
-            motion: crate::MotionKind::Planar,
-            n_modes: 0,
-            rigid_coordinates: 3,
-            rigid_velocities: 3,
-            coordinates: &[],
-            velocities: &[],
-            loads: &[],
-            length: 1.5,
-            stations: &[],
-            mode_shapes: &[],
-            tip_modes: &[],
-            mode_slopes: &[],
-            first_frequency: 8.642,
-            stiffening: true,
-        };
+        let info = rigid_planar(1.5, 8.642, true);
         let start = ValiditySample {
             omega0: 3.0e-5,
             omega1: 4.4e-4,
