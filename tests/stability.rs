@@ -458,9 +458,28 @@ fn a_failed_or_interrupted_run_leaves_no_partial_output() {
         .stdout(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // Killed once it has computed for a while (its own CPU time, not a wall-clock guess that a
+    // slow or a fast machine gets wrong), or as soon as it has ended.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while cpu_seconds(child.id()).is_some_and(|s| s < 0.5)
+        && child.try_wait().unwrap().is_none()
+        && std::time::Instant::now() < deadline
+    {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
     child.kill().unwrap();
     let status = child.wait().unwrap();
     assert!(!status.success(), "the run finished before it was killed");
     assert!(files(&out).is_empty(), "{:?}", files(&out));
+}
+
+/// User plus system CPU time of process `pid`, s, from `/proc/<pid>/stat` (fields 14 and 15, in
+/// clock ticks of 1/100 s on Linux); `None` once the process is gone.
+fn cpu_seconds(pid: u32) -> Option<f64> {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    // The command name (field 2) may hold spaces: count fields after its closing parenthesis.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks = |i: usize| fields.get(i).and_then(|f| f.parse::<f64>().ok());
+    Some((ticks(11)? + ticks(12)?) / 100.0)
 }
